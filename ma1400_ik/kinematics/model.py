@@ -1,0 +1,515 @@
+"""
+``RobotModel``: the MA1400 (or any arm of its geometry family) with FK and every IK entry point.
+
+Names used throughout (see also ``transforms``):
+
+- ``q``: joint values, shape (6,) or (N, 6), radians, in the controller's convention.
+- ``theta``: DH angles, ``theta = joint_sign * q + joint_offset + theta_offset``.
+- ``T``: the tool pose in the base frame, shape (4, 4) or (N, 4, 4), metres:
+  ``T = T_base_dh @ fk_dh(theta) @ T_flange_tool``.
+"""
+
+import math
+
+import numpy as np
+
+from . import offset_wrist, paper
+from .config import DEFAULTS, parameters_from_yaml, validate_parameters
+from .dh import DHTable
+from .result import IKResult
+from .transforms import invert_transform, make_transform, pose_errors, quat_xyzw_to_matrix
+from .transforms import rigid_problem
+
+TWO_PI = 2.0 * math.pi
+#: Default FK acceptance: a solution is returned only when its residual is below this,
+#: in metres (position) and in radians (orientation).
+DEFAULT_TOLERANCE = 1e-10
+#: Two solutions closer than this (rad, every joint) are the same solution.
+DUPLICATE_TOLERANCE = 1e-7
+#: Limits are widened by this much (rad) so a solution exactly on a limit is kept.
+LIMIT_SLACK = 1e-9
+#: The warm-start fast path is used only within this distance (rad) of the seed.
+WARM_RADIUS = 0.25
+
+# The family the solver supports: alpha in degrees, and the entries that must be zero.
+_ALPHA_DEG = (-90.0, 0.0, -90.0, 90.0, -90.0, 0.0)
+_ZERO_ENTRIES = (('a', 3), ('a', 5), ('d', 1), ('d', 2), ('d', 4))
+
+
+class RobotModel:
+    """
+    A 6R arm of the MA1400's geometry family, with limits, joint convention, tool and base.
+
+    Build it with :meth:`ma1400`, :meth:`from_yaml` or :meth:`from_parameters`.
+
+    :param dh: ``DHTable`` of the arm.
+    :param joint_names: six strings.
+    :param qlim: array-like, shape (6, 2), lower and upper joint limits (rad).
+    :param joint_sign: array-like, shape (6,), +-1 per joint.
+    :param joint_offset: array-like, shape (6,), rad.
+    :param T_flange_tool: array-like, shape (4, 4), the tool point in the flange frame.
+    :param T_base_dh: array-like, shape (4, 4), the DH base frame in the base frame.
+    :param home: array-like, shape (6,), the cold-start reference pose (rad).
+    :param tolerance: float, FK acceptance of every returned solution (m and rad).
+    """
+
+    def __init__(self, dh, joint_names, qlim, joint_sign=None, joint_offset=None,
+                 T_flange_tool=None, T_base_dh=None, home=None, tolerance=DEFAULT_TOLERANCE):
+        self.dh = dh
+        self.geometry = _geometry_of(dh)
+        self.joint_names = [str(n) for n in joint_names]
+        if len(self.joint_names) != 6 or len(set(self.joint_names)) != 6:
+            raise ValueError('joint_names must be 6 distinct names, got %r' % (joint_names,))
+        self.qlim = np.array(qlim, dtype=float)
+        if self.qlim.shape != (6, 2):
+            raise ValueError('qlim must have shape (6, 2), got %s' % (self.qlim.shape,))
+        bad = np.flatnonzero(~(self.qlim[:, 0] <= self.qlim[:, 1]))
+        if bad.size:
+            raise ValueError('joint limits of %s have lower > upper (or NaN)'
+                             % self.joint_names[bad[0]])
+        self.joint_sign = _vector('joint_sign', np.ones(6) if joint_sign is None else joint_sign)
+        if not np.all(np.abs(self.joint_sign) == 1.0):
+            raise ValueError('joint_sign entries must be +1 or -1, got %s'
+                             % self.joint_sign.tolist())
+        self.joint_offset = _vector('joint_offset',
+                                    np.zeros(6) if joint_offset is None else joint_offset)
+        self.T_flange_tool = _transform('T_flange_tool', T_flange_tool)
+        self.T_base_dh = _transform('T_base_dh', T_base_dh)
+        self._T_tool_flange = invert_transform(self.T_flange_tool)
+        self._T_dh_base = invert_transform(self.T_base_dh)
+        self._plain = (np.array_equal(self.T_flange_tool, np.eye(4))
+                       and np.array_equal(self.T_base_dh, np.eye(4)))
+        self.home = _vector('home', np.zeros(6) if home is None else home)
+        if not 0.0 < tolerance <= 1e-3:
+            raise ValueError('tolerance must be in (0, 1e-3], got %r' % (tolerance,))
+        self.tolerance = float(tolerance)
+        self._theta_shift = self.joint_offset + self.dh.theta_offset
+        self._sign_list = self.joint_sign.tolist()
+        self._shift_list = self._theta_shift.tolist()
+        self._lo_list = (self.qlim[:, 0] - LIMIT_SLACK).tolist()
+        self._hi_list = (self.qlim[:, 1] + LIMIT_SLACK).tolist()
+
+    # ---------------------------------------------------------------------------- builders
+
+    @classmethod
+    def ma1400(cls):
+        """The Yaskawa MA1400 with the built-in defaults (the paper's Table I, in metres)."""
+        return cls.from_parameters(DEFAULTS)
+
+    @classmethod
+    def from_yaml(cls, path):
+        """
+        Load the node's own parameter file (``ma1400_ik: ros__parameters: ...``).
+
+        :raises ValueError: naming the file and the offending entry.
+        """
+        return cls.from_parameters(parameters_from_yaml(path))
+
+    @classmethod
+    def from_parameters(cls, params):
+        """
+        Build from a flat dict of dotted parameter names (the ROS parameters of the node).
+
+        Missing entries take the defaults; see ``config.DEFAULTS`` for the names.
+        """
+        p = validate_parameters(params)
+        dh = DHTable(p['dh.a'], p['dh.alpha'], p['dh.d'], p['dh.theta_offset'])
+        qlim = np.stack([p['joint_limits.lower'], p['joint_limits.upper']], axis=-1)
+        tool = make_transform(p['tool.xyz'], quat_xyzw_to_matrix(p['tool.quat_xyzw']))
+        base = make_transform(p['base.xyz'], quat_xyzw_to_matrix(p['base.quat_xyzw']))
+        return cls(dh, p['joint_names'], qlim, p['joint_sign'], p['joint_offset'],
+                   tool, base, p['home'], p['solver.tolerance'])
+
+    # ---------------------------------------------------------------------------- FK
+
+    def fk(self, q):
+        """
+        Tool pose for joint values.
+
+        :param q: array-like, shape (6,) or (N, 6), rad.
+        :return: ndarray, shape (4, 4) or (N, 4, 4), metres.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1:] != (6,) or q.ndim not in (1, 2):
+            raise ValueError('q must have shape (6,) or (N, 6), got %s' % (q.shape,))
+        T = self.dh.fk(self.joint_sign * q + self._theta_shift)
+        if self._plain:
+            return T
+        return self.T_base_dh @ T @ self.T_flange_tool
+
+    def q_to_theta(self, q):
+        """DH angles (rad) of joint values ``q`` (rad), any leading shape."""
+        return self.joint_sign * np.asarray(q, dtype=float) + self._theta_shift
+
+    def theta_to_q(self, theta):
+        """Joint values (rad) of DH angles, wrapped to (-pi, pi]."""
+        return _wrap(self.joint_sign * (np.asarray(theta, dtype=float) - self._theta_shift))
+
+    def within_limits(self, q):
+        """True per row when every joint of ``q`` (shape (6,) or (N, 6)) is within its limits."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.qlim[:, 0] - LIMIT_SLACK) & (q <= self.qlim[:, 1] + LIMIT_SLACK),
+                      axis=-1)
+
+    # ---------------------------------------------------------------------------- IK
+
+    def ik_all(self, T, seed=None, within_limits=True):
+        """
+        Every IK solution of a tool pose, nearest to ``seed`` (or ``home``) first.
+
+        :param T: array-like, shape (4, 4), metres.
+        :param seed: array-like, shape (6,), rad, or None (use ``home``).
+        :param within_limits: keep only solutions within the joint limits and add every
+            2 pi winding that fits them; False returns each solution once, wrapped to
+            (-pi, pi].
+        :return: ndarray, shape (k, 6), rad; k = 0 when unreachable or the pose is invalid.
+            Each row is FK-verified to ``tolerance`` (m and rad).
+        """
+        T = _pose('T', T)
+        ref = self.home if seed is None else _seed(seed)
+        if rigid_problem(T) is not None:
+            return np.zeros((0, 6))
+        Q = self._verified_solutions(T)[0]
+        if within_limits:
+            Q = self._windings_within_limits(Q)
+            dist = np.max(np.abs(Q - ref), axis=-1)
+        else:
+            dist = np.max(np.abs(_wrap(Q - ref)), axis=-1)
+        return Q[np.argsort(dist, kind='stable')]
+
+    def ik(self, T, seed=None, method='robust', max_step=None):
+        """
+        The IK solution nearest ``seed`` (by the largest single-joint move), within limits.
+
+        :param T: array-like, shape (4, 4), the tool pose (m).
+        :param seed: array-like, shape (6,), rad, or None for a cold start (nearest to
+            ``home``).
+        :param method: 'robust' (default, exact everywhere) or 'paper' (the paper's
+            Steps 1-6, for comparison).
+        :param max_step: float (rad) or None: refuse with 'no_continuous' rather than move
+            any joint further than this from the seed.
+        :return: IKResult.
+        """
+        T = _pose('T', T)
+        seed_q = None if seed is None else _seed(seed)
+        if max_step is not None and not max_step > 0.0:
+            raise ValueError('max_step must be a positive number of radians, got %r'
+                             % (max_step,))
+        if method not in ('robust', 'paper'):
+            raise ValueError("method must be 'robust' or 'paper', got %r" % (method,))
+        problem = rigid_problem(T)
+        if problem is not None:
+            return IKResult.failure('invalid_pose', 'Invalid target pose: %s.' % problem)
+        if method == 'paper':
+            return self._ik_paper(T, seed_q)
+        ref = self.home if seed_q is None else seed_q
+        if seed_q is not None:
+            result = self._ik_local(T, seed_q)
+            if result is not None:
+                return self._check_step(result, seed_q, max_step)
+        Q, branches, pos_err, ori_err = self._verified_solutions(T)
+        if Q.shape[0] == 0:
+            return IKResult.failure('unreachable', 'The target pose is out of reach: no joint '
+                                    'configuration reaches it.')
+        Qw = self._windings_within_limits(Q)
+        if Qw.shape[0] == 0:
+            return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
+                                    'is within the joint limits.' % Q.shape[0])
+        best = Qw[int(np.argmin(np.max(np.abs(Qw - ref), axis=-1)))]
+        T_best = self.fk(best)
+        pe, oe = pose_errors(T_best, T)
+        result = IKResult(True, best, 'success', 0, float(pe), float(oe),
+                          'Solved by enumerating all %d solutions.' % Q.shape[0],
+                          self.branch_of(best))
+        return self._check_step(result, ref if seed_q is not None else None, max_step)
+
+    def ik_path(self, Ts, seed, max_step=None):
+        """
+        Warm-started IK along a trajectory: pose i is solved from solution i - 1.
+
+        :param Ts: array-like, shape (N, 4, 4), tool poses (m).
+        :param seed: array-like, shape (6,), rad: the configuration before pose 0.
+        :param max_step: float (rad) or None: a pose whose nearest solution moves a joint
+            further than this from the previous one fails (the chain never jumps branch
+            silently).
+        :return: (Q, ok): ndarray (N, 6) of joint values (rad; NaN where not ok) and bool
+            ndarray (N,). After a failure the chain continues from the last good solution.
+        """
+        Ts = np.asarray(Ts, dtype=float)
+        if Ts.ndim != 3 or Ts.shape[1:] != (4, 4):
+            raise ValueError('Ts must have shape (N, 4, 4), got %s' % (Ts.shape,))
+        prev = _seed(seed)
+        Q = np.full((Ts.shape[0], 6), np.nan)
+        ok = np.zeros(Ts.shape[0], dtype=bool)
+        for i in range(Ts.shape[0]):
+            r = self.ik(Ts[i], prev, max_step=max_step)
+            if r.success:
+                Q[i], ok[i], prev = r.q, True, r.q
+        return Q, ok
+
+    def branch_of(self, q):
+        """
+        Named branch flags of a configuration.
+
+        :param q: array-like, shape (6,), rad.
+        :return: dict with 'shoulder' ('front'/'back'), 'elbow' ('up'/'down') and 'wrist'
+            ('noflip'/'flip', the sign of theta5).
+        """
+        theta = self.q_to_theta(q)
+        s, e = self._arm_branch(theta.tolist())
+        return {'shoulder': 'front' if s > 0 else 'back', 'elbow': 'up' if e > 0 else 'down',
+                'wrist': 'noflip' if math.sin(theta[4]) >= 0.0 else 'flip'}
+
+    # ---------------------------------------------------------------------------- internals
+
+    def _flange_pose(self, T):
+        return T if self._plain else self._T_dh_base @ T @ self._T_tool_flange
+
+    def _verified_solutions(self, T):
+        """All distinct solutions (wrapped q), FK-verified; plus branches and residuals."""
+        theta, branches = offset_wrist.solve_all(self.geometry, self._flange_pose(T))
+        if theta.shape[0] == 0:
+            empty = np.zeros(0)
+            return np.zeros((0, 6)), np.zeros((0, 2)), empty, empty
+        Q = self.theta_to_q(theta)
+        pe, oe = pose_errors(self.fk(Q), T)
+        good = (pe <= self.tolerance) & (oe <= self.tolerance)
+        Q, branches, pe, oe = Q[good], branches[good], pe[good], oe[good]
+        keep = []
+        for i in np.argsort(pe + oe, kind='stable'):
+            if all(np.max(np.abs(_wrap(Q[i] - Q[j]))) > DUPLICATE_TOLERANCE for j in keep):
+                keep.append(i)
+        keep = np.array(sorted(keep), dtype=int)
+        return Q[keep], branches[keep], pe[keep], oe[keep]
+
+    def _windings_within_limits(self, Q):
+        """Every 2 pi representative of each row of Q that lies within the limits."""
+        out = []
+        lo, hi = self.qlim[:, 0] - LIMIT_SLACK, self.qlim[:, 1] + LIMIT_SLACK
+        shifts = TWO_PI * np.arange(-2, 3)
+        for q in Q:
+            options = []
+            for j in range(6):
+                cand = q[j] + shifts
+                cand = cand[(cand >= lo[j]) & (cand <= hi[j])]
+                if cand.size == 0:
+                    break
+                options.append(cand)
+            else:
+                grids = np.meshgrid(*options, indexing='ij')
+                out.append(np.stack([gr.ravel() for gr in grids], axis=-1))
+        return np.concatenate(out) if out else np.zeros((0, 6))
+
+    def _arm_branch(self, theta):
+        """Shoulder and elbow signs of DH angles (list of 6 floats)."""
+        g = self.geometry
+        t23 = theta[1] + theta[2]
+        radial = g.a1 + g.a2 * math.cos(theta[1]) + g.a3 * math.cos(t23) - g.d4 * math.sin(t23)
+        return (1.0 if radial >= 0.0 else -1.0,
+                1.0 if math.sin(theta[2] + g.beta) >= 0.0 else -1.0)
+
+    def _ik_local(self, T, seed_q):
+        """
+        Warm start: follow the seed's branch to the nearest root and accept it only when
+        cheap checks rule out a nearer solution elsewhere; else None (enumerate instead).
+        """
+        g = self.geometry
+        if g.spherical:
+            return None
+        sign, shift = self._sign_list, self._shift_list
+        seed = seed_q.tolist()
+        theta_s = [sign[j] * seed[j] + shift[j] for j in range(6)]
+        shoulder, elbow = self._arm_branch(theta_s)
+        P = offset_wrist.pose_floats(self._flange_pose(T), g)
+        t6, f, iterations = offset_wrist.local_solve(g, P, theta_s[5], shoulder, elbow)
+        if not abs(f) <= 1e-13:
+            return None
+        f, theta, K = offset_wrist.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
+        if not -1.0 <= K <= 1.0:
+            return None
+        q = []
+        step = 0.0
+        for j in range(6):
+            v = sign[j] * (theta[j] - shift[j])
+            v += TWO_PI * round((seed[j] - v) / TWO_PI)      # the winding nearest the seed
+            if v < self._lo_list[j]:
+                v += TWO_PI
+            elif v > self._hi_list[j]:
+                v -= TWO_PI
+            if not self._lo_list[j] <= v <= self._hi_list[j]:
+                return None
+            step = max(step, abs(v - seed[j]))
+            q.append(v)
+        if step > WARM_RADIUS or not self._locally_unique(g, P, t6, shoulder, elbow, K, step):
+            return None
+        q = np.array(q)
+        pe, oe = pose_errors(self.fk(q), T)
+        if not (pe <= self.tolerance and oe <= self.tolerance):
+            return None
+        return IKResult(True, q, 'success', iterations, float(pe), float(oe),
+                        'Solved by a warm start from the seed.', None)
+
+    @staticmethod
+    def _locally_unique(g, P, t6, shoulder, elbow, K, step):
+        """
+        Sufficient checks that no other solution lies within ``step`` of the seed.
+
+        A nearer solution would have theta6 within 2 step of this one's. On this branch, f_b
+        must stay within 50 % of its tangent line across that window; the other elbow must be
+        further than the window (elbow angle) and the other shoulder (C far from axis 1).
+        """
+        window = 2.0 * step + 0.02
+        phi = math.acos(max(-1.0, min(1.0, K)))
+        if min(phi, math.pi - phi) < window + 0.05:
+            return False
+        ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
+        ct, st = math.cos(t6), math.sin(t6)
+        Cx = cx - g.a5 * (ct * ux - st * vx)
+        Cy = cy - g.a5 * (ct * uy - st * vy)
+        if math.hypot(Cx, Cy) < 4.0 * g.a5 + 0.05:
+            return False
+        h = 1e-6
+        slope = (offset_wrist.branch_scalar(g, P, t6 + h, shoulder, elbow)
+                 - offset_wrist.branch_scalar(g, P, t6 - h, shoulder, elbow)) / (2.0 * h)
+        if slope == 0.0:
+            return False
+        for x in (-window, -0.5 * window, 0.5 * window, window):
+            fx = offset_wrist.branch_scalar(g, P, t6 + x, shoulder, elbow)
+            if abs(fx - slope * x) > 0.5 * abs(slope * x):
+                return False
+        return True
+
+    def _check_step(self, result, seed_q, max_step):
+        if max_step is None or seed_q is None:
+            return result
+        step = float(np.max(np.abs(result.q - seed_q)))
+        if step > max_step:
+            return IKResult.failure(
+                'no_continuous', 'The nearest solution moves a joint by %.4g rad, more than '
+                'max_step = %.4g rad.' % (step, max_step), result.iterations)
+        return result
+
+    def _ik_paper(self, T, seed_q):
+        """The paper's Steps 1-6 on the seed's branch (or the home-nearest a5 = 0 guess)."""
+        g = self.geometry
+        T_f = self._flange_pose(T)
+        if seed_q is not None:
+            theta_s = self.q_to_theta(seed_q)
+            shoulder, elbow = self._arm_branch(theta_s.tolist())
+            wrist = 1.0 if math.sin(theta_s[4]) >= 0.0 else -1.0
+            guess = math.degrees(theta_s[5])
+        else:
+            guess_theta, guess_branch = spherical_guesses(g, T_f)
+            if guess_theta.shape[0] == 0:
+                return IKResult.failure('unreachable', 'The a5 = 0 initial guess has no '
+                                        'solution: the pose is (nearly) out of reach.')
+            Qg = self.theta_to_q(guess_theta)
+            i = int(np.argmin(np.max(np.abs(_wrap(Qg - self.home)), axis=-1)))
+            shoulder, elbow = guess_branch[i]
+            wrist = 1.0 if math.sin(guess_theta[i, 4]) >= 0.0 else -1.0
+            guess = math.degrees(guess_theta[i, 5])
+        P = offset_wrist.pose_floats(T_f, g)
+        theta, iterations, err = paper.solve(g, P, guess, shoulder, elbow, wrist)
+        if theta is None:
+            return IKResult.failure('not_converged', "The paper's method did not converge "
+                                    '(Error = %.3g deg); use method="robust".' % err,
+                                    iterations)
+        q = self.theta_to_q(np.array(theta))
+        if seed_q is not None:
+            q = q + TWO_PI * np.round((seed_q - q) / TWO_PI)
+        pe, oe = pose_errors(self.fk(q), T)
+        if not (pe <= self.tolerance and oe <= self.tolerance):
+            return IKResult.failure('not_converged', "The paper's method stopped at a point "
+                                    'that misses the target by %.3g m, %.3g rad.' % (pe, oe),
+                                    iterations)
+        return IKResult(True, q, 'success', iterations, float(pe), float(oe),
+                        "Solved by the paper's method.", self.branch_of(q))
+
+
+def spherical_guesses(geom, T_base_flange):
+    """
+    The a5 = 0 closed-form solutions of a flange pose: the paper's initial guesses.
+
+    :return: (theta, branch) as ``offset_wrist.solve_all``.
+    """
+    sph = offset_wrist.Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
+    return offset_wrist.solve_all(sph, T_base_flange)
+
+
+def _geometry_of(dh):
+    """The solver's lengths, or ValueError naming the first entry outside the family."""
+    for i, want in enumerate(_ALPHA_DEG):
+        got = math.degrees(dh.alpha[i])
+        if abs(got - want) > 1e-9:
+            raise ValueError('unsupported geometry: alpha%d must be %g deg, got %.6g deg'
+                             % (i + 1, want, got))
+    for col, i in _ZERO_ENTRIES:
+        value = getattr(dh, col)[i]
+        if value != 0.0:
+            raise ValueError('unsupported geometry: %s%d must be 0, got %r' % (col, i + 1, value))
+    for col, i in (('a', 1), ('d', 3)):
+        if not getattr(dh, col)[i] > 0.0:
+            raise ValueError('unsupported geometry: %s%d must be > 0, got %r'
+                             % (col, i + 1, getattr(dh, col)[i]))
+    for col, i in (('a', 4),):
+        if getattr(dh, col)[i] < 0.0:
+            raise ValueError('unsupported geometry: %s%d must be >= 0, got %r'
+                             % (col, i + 1, getattr(dh, col)[i]))
+    return offset_wrist.Geometry(dh.a[0], dh.a[1], dh.a[2], dh.a[4], dh.d[0], dh.d[3], dh.d[5])
+
+
+def _wrap(x):
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - x, TWO_PI)
+
+
+def _vector(name, value):
+    v = np.asarray(value, dtype=float)
+    if v.shape != (6,):
+        raise ValueError('%s must have shape (6,), got %s' % (name, v.shape))
+    if not np.all(np.isfinite(v)):
+        raise ValueError('%s must be finite, got %s' % (name, v.tolist()))
+    return v
+
+
+def _seed(seed):
+    s = np.asarray(seed, dtype=float)
+    if s.shape != (6,):
+        raise ValueError('seed must have shape (6,), got %s' % (s.shape,))
+    if not np.all(np.isfinite(s)):
+        raise ValueError('seed must be finite, got %s' % (s.tolist(),))
+    return s
+
+
+def _pose(name, T):
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4):
+        raise ValueError('%s must have shape (4, 4), got %s' % (name, T.shape))
+    return T
+
+
+def _transform(name, T):
+    if T is None:
+        return np.eye(4)
+    T = _pose(name, T)
+    problem = rigid_problem(T)
+    if problem is not None:
+        raise ValueError('%s is not a rigid transform: %s' % (name, problem))
+    return T
+
+
+def paper_initial_guess(model, T, like_q):
+    """
+    The paper's Step 1 guess: the a5 = 0 closed-form solution on the branch of ``like_q``.
+
+    :param T: ndarray (4, 4), tool pose (m). :param like_q: ndarray (6,), rad, whose
+        shoulder, elbow and wrist branch the guess must share.
+    :return: ndarray (6,), rad, or None when that branch has no a5 = 0 solution.
+    """
+    theta, branch = spherical_guesses(model.geometry, model._flange_pose(_pose('T', T)))
+    want = model.branch_of(like_q)
+    for th in theta:
+        q = model.theta_to_q(th)
+        if model.branch_of(q) == want:
+            return q
+    return None

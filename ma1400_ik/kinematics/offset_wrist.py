@@ -1,0 +1,641 @@
+"""
+The default ('robust') IK for a 6R arm with an offset wrist (a5 != 0), in DH angles.
+
+Geometry family (the MA1400's): alpha = (-90, 0, -90, 90, -90, 0) deg, a4 = d2 = d3 = d5 =
+a6 = 0. Everything here works on the flange pose ``T_base_flange`` whose columns are
+``u, v, w, p`` (x, y, z axes and origin of frame 6), and returns DH angles ``theta`` (rad).
+
+The one-variable formulation
+----------------------------
+For a trial ``t6`` the x axis of frame 5 is ``x5 = cos(t6) u - sin(t6) v`` and the origin of
+frame 4 is ``C(t6) = p - d6 w - a5 x5``; C fixes theta1..3 up to four arm branches (shoulder
+front/back, elbow up/down). The pose is reached exactly iff the joint-4 axis ``z3`` (set by
+theta1..3) is perpendicular to ``z4 = x5 x w``::
+
+    f_b(t6) = z3(t6) . (x5(t6) x w) = 0          (one smooth function per branch b)
+
+f_b has no atan2 jumps and no division by sin(theta5). theta4 and theta5 then follow from z4
+and x5 seen in frame 3, and theta6 = t6.
+
+Every solution at once
+----------------------
+Clearing the denominators of f_b (``r |P|^2``, see ``_branch_terms``) and multiplying over the
+four branches removes every square root: ``g(t6) = prod_b F_b(t6)`` is a trigonometric
+polynomial of degree 10 in t6. Sampling g at 32 points and an FFT give its coefficients
+exactly (to rounding); the real roots of g are the unit-circle roots of a degree-20
+polynomial in ``z = exp(i t6)``. Each is assigned to the branch whose f_b vanishes, polished
+by safeguarded Newton steps on f_b and returned. No grid, so close pairs of roots, roots at
+the reach boundary (where the two elbow branches meet) and the wrist centre near axis 1 are
+not special cases.
+"""
+
+import math
+
+import numpy as np
+
+#: Shoulder (front = +1, back = -1) and elbow (up = +1, down = -1) signs of the four branches.
+BRANCHES = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+
+_N_SAMPLES = 32          # FFT length; g has degree 10, so 11..21 hold only rounding noise
+_POLY_DEGREE = 10
+_CIRCLE_TOL = 1e-2       # |log|z|| below this makes a root a candidate (verification decides)
+_SELECT_TOL = 5e-2       # |f_b| below this at a candidate: polish that branch
+_F_TOL = 1e-14           # |f_b| at which polishing stops
+_POLISH_ABOVE = 1e-13    # candidates with a larger |f_b| are polished
+_NEWTON_H = 1e-7         # forward-difference step for f_b' (rad)
+_SHOULDERS = np.array([b[0] for b in BRANCHES], dtype=float)[:, None]
+_ELBOWS = np.array([b[1] for b in BRANCHES], dtype=float)[:, None]
+_SHOULDER_PAIR = np.array([[1.0], [-1.0]])
+_GRID = 512              # grid for isolating the real roots of g
+_SAMPLE_T6 = 2.0 * np.pi * np.arange(_N_SAMPLES) / _N_SAMPLES
+_K = np.arange(_POLY_DEGREE + 1, dtype=float)
+_K2 = _K * _K
+_GRID_T = 2.0 * np.pi * np.arange(_GRID + 1) / _GRID
+_GRID_COS = np.cos(np.multiply.outer(_GRID_T[:-1], _K))
+_GRID_SIN = np.sin(np.multiply.outer(_GRID_T[:-1], _K))
+_SUBDIVIDE = 16
+_SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
+
+
+class Geometry:
+    """
+    The lengths the solver needs, taken from a DH table of the supported family.
+
+    :param a1, a2, a3, a5, d1, d4, d6: floats, metres.
+    """
+
+    def __init__(self, a1, a2, a3, a5, d1, d4, d6):
+        self.a1, self.a2, self.a3, self.a5 = float(a1), float(a2), float(a3), float(a5)
+        self.d1, self.d4, self.d6 = float(d1), float(d4), float(d6)
+        self.L = math.hypot(self.a3, self.d4)
+        self.beta = math.atan2(self.d4, self.a3)
+        self.cos_beta, self.sin_beta = math.cos(self.beta), math.sin(self.beta)
+        self.k_sub = self.a2 ** 2 + self.L ** 2
+        self.k_div = 2.0 * self.a2 * self.L
+
+    @property
+    def spherical(self):
+        """True when a5 = 0: the wrist is spherical and the closed form applies."""
+        return self.a5 == 0.0
+
+
+def pose_vectors(T_base_flange, geom):
+    """
+    Split a flange pose into the solver's inputs.
+
+    :param T_base_flange: ndarray, shape (4, 4).
+    :return: tuple (u, v, w, c0) of ndarrays, shape (3,); ``c0 = p - d6 w`` (m).
+    """
+    u, v, w = T_base_flange[:3, 0], T_base_flange[:3, 1], T_base_flange[:3, 2]
+    return u, v, w, T_base_flange[:3, 3] - geom.d6 * w
+
+
+# --------------------------------------------------------------------------------------------
+# Vectorised branch evaluation (numpy); used for enumeration and batches.
+# --------------------------------------------------------------------------------------------
+
+def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None):
+    """
+    Shared intermediate quantities of branch (shoulder, elbow) at ``t6``.
+
+    ``t6``, ``shoulder`` and ``elbow`` broadcast together (shape S); vectors are returned as
+    (x, y, z) tuples of arrays of shape S. Outside the reach (|K| > 1) the elbow square root
+    is clipped to 0 and the caller's ``reachable`` flag says so. With ``phi`` (signed elbow
+    angle, theta3 + beta) the elbow is set from it instead of from K(t6): near full stretch
+    acos(K) cannot resolve small elbow angles, and there C barely depends on phi.
+    """
+    u, v, w, c0 = pose
+    ct, st = np.cos(t6), np.sin(t6)
+    x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
+    C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
+    rho = np.hypot(C[0], C[1])
+    r = shoulder * rho
+    Px = r - geom.a1
+    Py = geom.d1 - C[2]
+    P2 = Px * Px + Py * Py
+    K = (P2 - geom.k_sub) / geom.k_div
+    if phi is None:
+        sigma = elbow * np.sqrt(np.clip(1.0 - K * K, 0.0, None))
+        X = geom.a2 * K + geom.L
+        norm = P2
+    else:
+        sigma, K = np.sin(phi), np.cos(phi)
+        X = geom.a2 * K + geom.L
+        norm = np.sqrt(P2 * (geom.k_sub + geom.k_div * K))
+    # exp(i (theta2 + theta3)) = (Px + i Py)(a2 K + L + i a2 sigma) exp(-i beta) / |P|^2.
+    Y = geom.a2 * sigma
+    n_cos = Px * X - Py * Y
+    n_sin = Px * Y + Py * X
+    c23_num = n_cos * geom.cos_beta + n_sin * geom.sin_beta
+    s23_num = n_sin * geom.cos_beta - n_cos * geom.sin_beta
+    P2 = norm
+    z4 = (x5[1] * w[2] - x5[2] * w[1], x5[2] * w[0] - x5[0] * w[2],
+          x5[0] * w[1] - x5[1] * w[0])
+    return C, rho, r, K, sigma, P2, c23_num, s23_num, x5, z4
+
+
+def branch_product(geom, pose, t6):
+    """
+    ``g(t6) = prod_b F_b(t6)``, with ``F_b = r |P|^2 f_b``: all square roots cancel.
+
+    Per shoulder, ``F = F0 + sigma F1`` with sigma the elbow square root, so the product
+    over the two elbows is ``F0^2 - (1 - K^2) F1^2``, real even outside the reach.
+
+    :param t6: ndarray, shape (M,), rad.
+    :return: ndarray, shape (M,).
+    """
+    u, v, w, c0 = pose
+    ct, st = np.cos(t6), np.sin(t6)
+    x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
+    C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
+    z4 = (x5[1] * w[2] - x5[2] * w[1], x5[2] * w[0] - x5[0] * w[2],
+          x5[0] * w[1] - x5[1] * w[0])
+    Q = C[0] * z4[0] + C[1] * z4[1]
+    r = np.hypot(C[0], C[1]) * _SHOULDER_PAIR          # (2, M): front, back
+    Px = r - geom.a1
+    Py = geom.d1 - C[2]
+    K = (Px * Px + Py * Py - geom.k_sub) / geom.k_div
+    alpha = Px * geom.cos_beta + Py * geom.sin_beta
+    gamma = Py * geom.cos_beta - Px * geom.sin_beta
+    F0 = (geom.a2 * K + geom.L) * (gamma * Q + r * alpha * z4[2])
+    F1 = geom.a2 * (alpha * Q - r * gamma * z4[2])
+    pair = F0 * F0 - (1.0 - K * K) * F1 * F1
+    return pair[0] * pair[1]
+
+
+def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None):
+    """
+    ``f_b(t6)`` and the DH angles of branch (shoulder, elbow).
+
+    :param t6: ndarray, shape S (rad); ``shoulder``, ``elbow``: +-1, broadcast to S.
+    :param phi: optional signed elbow angle (rad), replacing acos(K) (see _branch_terms).
+    :return: (f, theta, reachable): shapes S, S + (6,), S. ``theta`` is exact for the
+        pose when f = 0 and ``reachable``. Without ``angles``, only f.
+    """
+    t6 = np.asarray(t6, dtype=float)
+    C, rho, r, K, sigma, P2, c23n, s23n, x5, z4 = _branch_terms(
+        geom, pose, t6, shoulder, elbow, phi)
+    safe = rho > 1e-300
+    inv_rho = shoulder / np.where(safe, rho, 1.0)
+    c1 = np.where(safe, C[0] * inv_rho, 1.0)
+    s1 = np.where(safe, C[1] * inv_rho, 0.0)
+    c23 = c23n / P2
+    s23 = s23n / P2
+    f = -c23 * z4[2] - s23 * (c1 * z4[0] + s1 * z4[1])
+    if not angles:
+        return f
+    # x3 = (c1 c23, s1 c23, -s23), y3 = (s1, -c1, 0), z3 = (-c1 s23, -s1 s23, -c23).
+    theta1 = np.arctan2(s1, c1)
+    theta3 = np.arctan2(sigma, K) - geom.beta
+    theta23 = np.arctan2(s23, c23)
+    z4_x3 = c23 * (c1 * z4[0] + s1 * z4[1]) - s23 * z4[2]
+    z4_y3 = s1 * z4[0] - c1 * z4[1]
+    theta4 = np.arctan2(z4_x3, -z4_y3)
+    c4, s4 = np.cos(theta4), np.sin(theta4)
+    x5_x3 = c23 * (c1 * x5[0] + s1 * x5[1]) - s23 * x5[2]
+    x5_y3 = s1 * x5[0] - c1 * x5[1]
+    x5_z3 = -s23 * (c1 * x5[0] + s1 * x5[1]) - c23 * x5[2]
+    theta5 = np.arctan2(x5_z3, c4 * x5_x3 + s4 * x5_y3)
+    theta = np.stack([theta1, theta23 - theta3, theta3, theta4, theta5,
+                      np.broadcast_to(t6, theta1.shape)], axis=-1)
+    reachable = np.abs(K) <= 1.0 + 1e-12
+    if phi is not None:
+        reachable = np.ones_like(f, dtype=bool)
+    return f, theta, reachable
+
+
+def _polish(geom, pose, t, sh, el, iterations=4):
+    """Safeguarded Newton on f_b for many (t, branch) pairs at once; returns t, f."""
+    f = branch_eval(geom, pose, t, sh, el, angles=False)
+    for _ in range(iterations):
+        active = np.abs(f) > _F_TOL
+        if not np.any(active):
+            break
+        fh = branch_eval(geom, pose, t + _NEWTON_H, sh, el, angles=False)
+        slope = (fh - f) / _NEWTON_H
+        step = np.where(active & (slope != 0.0), -f / np.where(slope != 0.0, slope, 1.0), 0.0)
+        step = np.clip(step, -1e-2, 1e-2)
+        t_new = t + step
+        f_new = branch_eval(geom, pose, t_new, sh, el, angles=False)
+        better = np.abs(f_new) < np.abs(f)
+        t = np.where(better, t_new, t)
+        f = np.where(better, f_new, f)
+    return t, f
+
+
+def _bracket_refine(geom, pose, t, s, e):
+    """
+    Scalar fallback: find a sign change of f_b within 1e-3 rad of t and bisect it.
+
+    Bisection, not Newton: the roots that end up here sit where f_b has a square-root
+    corner (the reach boundary) or a near-double root, where Newton steps are unreliable.
+    """
+    def fb(x):
+        return float(branch_eval(geom, pose, np.array(x), s, e, angles=False))
+
+    f0 = fb(t)
+    if f0 == 0.0:
+        return t, f0
+    for width in (1e-9, 1e-7, 1e-5, 1e-3):
+        for lo, hi in ((t - width, t), (t, t + width)):
+            flo, fhi = fb(lo), fb(hi)
+            if flo * fhi <= 0.0:
+                break
+        else:
+            continue
+        break
+    else:
+        return t, f0
+    while hi - lo > 4e-16 * max(1.0, abs(lo)):
+        mid = 0.5 * (lo + hi)
+        fm = fb(mid)
+        if fm == 0.0:
+            return mid, fm
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi, fhi = mid, fm
+    return (lo, flo) if abs(flo) < abs(fhi) else (hi, fhi)
+
+
+def _candidate_t6(geom, pose):
+    """
+    Real roots of the branch product g in [0, 2 pi), or None when g is degenerate.
+
+    :return: (t6, flat): roots, shape (n,), and intervals, shape (m, 2), where g is below its
+        rounding noise and the branches must be scanned one by one.
+
+    g is a trigonometric polynomial of degree 10 (checked on every call: its spectrum beyond
+    degree 10 must be rounding noise), so ``M2 = sum k^2 (|a_k| + |b_k|)`` bounds |g''|
+    everywhere. That gives two rigorous interval tests, applied on a 512-point grid and then
+    to 16-fold subdivisions of whatever is still undecided:
+
+    - no sign change and both end values above ``w^2 / 8 M2``: no root (g stays within that
+      distance of its chord);
+    - a sign change and ``|g'(mid)| > w / 2 M2``: g is monotone, so exactly one root.
+
+    Close pairs of roots, clusters where several branches vanish together and tangencies are
+    therefore found, not stepped over. Unique brackets are closed by safeguarded Newton.
+    """
+    spectrum = np.fft.rfft(branch_product(geom, pose, _SAMPLE_T6)) * (2.0 / _N_SAMPLES)
+    d = _POLY_DEGREE
+    scale = float(np.max(np.abs(spectrum)))
+    if scale == 0.0 or float(np.max(np.abs(spectrum[d + 1:]))) > 1e-8 * scale:
+        return None, None
+    # g(t) = sum_k a_k cos(k t) + b_k sin(k t), k = 0..10.
+    a_k = spectrum[:d + 1].real.copy()
+    a_k[0] *= 0.5
+    b_k = -spectrum[:d + 1].imag
+    m2 = float(_K2 @ (np.abs(a_k) + np.abs(b_k)))
+    noise = 1e-13 * float(np.sum(np.abs(a_k)) + np.sum(np.abs(b_k)))
+    gw = _GRID_COS @ a_k + _GRID_SIN @ b_k
+    gw = np.append(gw, gw[0])
+    lo, hi, glo, ghi = _GRID_T[:-1], _GRID_T[1:], gw[:-1], gw[1:]
+    width = 2.0 * np.pi / _GRID
+    brackets = []
+    flats = []
+    for level in range(8):
+        change = glo * ghi <= 0.0
+        maybe_root = change | (np.minimum(np.abs(glo), np.abs(ghi)) <= width * width / 8.0 * m2
+                               + noise)
+        # Where g is below its rounding noise at both ends its sign says nothing: hand the
+        # interval to the branch-level scan instead of subdividing noise.
+        flat = maybe_root & (np.abs(glo) <= noise) & (np.abs(ghi) <= noise)
+        if np.any(flat):
+            flats.append(np.stack([lo[flat], hi[flat]], axis=-1))
+        idx = np.flatnonzero(maybe_root & ~flat)
+        lo, hi, glo, ghi, change = lo[idx], hi[idx], glo[idx], ghi[idx], change[idx]
+        if lo.size == 0:
+            break
+        if np.any(change):
+            mid = 0.5 * (lo + hi)
+            g1 = _trig_eval(a_k, b_k, mid, derivatives=1)[1]
+            unique = change & (np.abs(g1) > 0.5 * width * m2)
+        else:
+            unique = change
+        brackets.append((lo[unique], hi[unique], glo[unique], ghi[unique]))
+        rest = ~unique
+        lo, hi, glo, ghi, change = lo[rest], hi[rest], glo[rest], ghi[rest], change[rest]
+        if lo.size == 0:
+            break
+        if level == 7:
+            brackets.append((lo[change], hi[change], glo[change], ghi[change]))
+            flats.append(np.stack([lo[~change], hi[~change]], axis=-1))
+            break
+        width /= _SUBDIVIDE
+        pts = lo[:, None] + width * _SUB_STEPS[None, :]
+        vals = _trig_eval(a_k, b_k, pts.ravel())[0].reshape(pts.shape)
+        vals[:, 0], vals[:, -1] = glo, ghi
+        lo, hi = pts[:, :-1].ravel(), pts[:, 1:].ravel()
+        glo, ghi = vals[:, :-1].ravel(), vals[:, 1:].ravel()
+    flat = _merge_intervals(np.concatenate(flats)) if flats else np.zeros((0, 2))
+    if not brackets:
+        return np.zeros(0), flat
+    lo = np.concatenate([br[0] for br in brackets])
+    hi = np.concatenate([br[1] for br in brackets])
+    glo = np.concatenate([br[2] for br in brackets])
+    ghi = np.concatenate([br[3] for br in brackets])
+    # Safeguarded Newton inside each bracket [lo, hi] with g(lo) g(hi) <= 0.
+    denom = np.where(ghi != glo, ghi - glo, 1.0)
+    x = lo - glo * (hi - lo) / denom
+    for _ in range(4):
+        gx, g1 = _trig_eval(a_k, b_k, x, derivatives=1)
+        same = gx * glo > 0.0
+        lo, glo = np.where(same, x, lo), np.where(same, gx, glo)
+        hi, ghi = np.where(same, hi, x), np.where(same, ghi, gx)
+        nx = x - gx / np.where(g1 != 0.0, g1, 1e-300)
+        x = np.where((nx > lo) & (nx < hi), nx, 0.5 * (lo + hi))
+    return x, flat
+
+
+def _merge_intervals(iv, gap=1e-3):
+    """Merge (n, 2) intervals that overlap or lie within ``gap`` of each other."""
+    iv = iv[np.argsort(iv[:, 0])]
+    merged = [list(iv[0])]
+    for a, b in iv[1:]:
+        if a <= merged[-1][1] + gap:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return np.array(merged)
+
+
+def _scan_interval(geom, pose, a, b, n=256):
+    """
+    Branch-level solutions in [a, b], for stretches where g is too small to resolve.
+
+    :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
+    """
+    t = np.linspace(a, b, n)
+    f, _, ok = branch_eval(geom, pose, t[None, :], _SHOULDERS, _ELBOWS)
+    # Outside the reach f_b is continued with the elbow root clipped to 0; roots there are
+    # dropped later by the reachability check.
+    fl, fr = f[:, :-1], f[:, 1:]
+    afm = np.abs(f[:, 1:-1])
+    # Sign changes, and local minima of |f| that nearly touch zero (tangencies).
+    bi, ti = np.nonzero(fl * fr <= 0.0)
+    mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
+    ts, ss, es = [], [], []
+    for bb, tt in zip(np.concatenate([bi, mi]), np.concatenate([ti, mt + 1])):
+        s, e = _SHOULDERS[bb, 0], _ELBOWS[bb, 0]
+        ts.append(_bracket_refine(geom, pose, float(t[tt]), s, e)[0])
+        ss.append(s)
+        es.append(e)
+    thetas, branches = [], []
+    if ts:
+        fs, th, okr = branch_eval(geom, pose, np.array(ts), np.array(ss), np.array(es))
+        keep = okr & (np.abs(fs) < 1e-9)
+        thetas.extend(th[keep])
+        branches.extend(np.stack([ss, es], axis=-1)[keep])
+    # Reach boundaries: f_b has a square-root corner there, and its roots crowd within h^2
+    # of it; search them with the elbow angle as the variable.
+    for row in (0, 2):
+        for i in np.flatnonzero(ok[row, :-1] != ok[row, 1:]):
+            for theta, e in _scan_reach_boundary(geom, pose, t[i], t[i + 1], bool(ok[row, i]),
+                                                  _SHOULDERS[row, 0], t[1] - t[0]):
+                thetas.append(theta)
+                branches.append([_SHOULDERS[row, 0], e])
+    return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+
+
+def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401):
+    """
+    Solutions of one shoulder near the reach boundary inside [t_lo, t_hi].
+
+    Parametrised by the signed elbow angle psi (elbow up for psi > 0): t6 = t_b + dir
+    psi^2 / (2 kappa), with t_b the boundary and kappa = |dK/dt6| there. Both elbows form one
+    smooth function of psi, and psi is resolved far below what acos(K(t6)) allows.
+
+    :return: list of (theta (6,), elbow sign).
+    """
+    def reach_k(x):
+        _, th, ok = branch_eval(geom, pose, np.array(x), shoulder, 1.0)
+        return bool(ok), math.cos(float(th[2]) + geom.beta)
+
+    inside, outside = (t_lo, t_hi) if inside_low else (t_hi, t_lo)
+    for _ in range(60):
+        mid = 0.5 * (inside + outside)
+        if reach_k(mid)[0]:
+            inside = mid
+        else:
+            outside = mid
+    t_b = inside
+    direction = -1.0 if inside_low else 1.0          # from t_b into the reach
+    probe = 1e-6
+    kappa = (1.0 - abs(reach_k(t_b + direction * probe)[1])) / probe
+    if not kappa > 0.0:
+        return []
+    # K = +1 is full stretch (phi = 0); K = -1 is the folded elbow (phi = pi).
+    folded = reach_k(t_b)[1] < 0.0
+    psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
+    sv = np.linspace(-psi_max, psi_max, n)
+
+    def F(psi, angles=False):
+        psi = np.asarray(psi, dtype=float)
+        tv = t_b + direction * psi * psi / (2.0 * kappa)
+        phi = np.pi - psi if folded else psi
+        return branch_eval(geom, pose, tv, shoulder, 1.0, angles=angles, phi=phi)
+
+    Fv = F(sv)
+    found = []
+    for i in np.flatnonzero(Fv[:-1] * Fv[1:] <= 0.0):
+        lo, hi, flo = sv[i], sv[i + 1], Fv[i]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            fm = float(F(mid))
+            if fm * flo > 0.0:
+                lo, flo = mid, fm
+            else:
+                hi = mid
+        psi = 0.5 * (lo + hi)
+        theta = F(psi, angles=True)[1]
+        elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
+        found.append((theta, elbow))
+    return found
+
+
+def _trig_eval(a_k, b_k, t, derivatives=0):
+    """g and its first ``derivatives`` derivatives at t, for g = sum a_k cos kt + b_k sin kt."""
+    angle = np.multiply.outer(t, _K)
+    cs, sn = np.cos(angle), np.sin(angle)
+    out = [cs @ a_k + sn @ b_k]
+    if derivatives >= 1:
+        out.append(cs @ (_K * b_k) - sn @ (_K * a_k))
+    if derivatives >= 2:
+        out.append(-(cs @ (_K2 * a_k) + sn @ (_K2 * b_k)))
+    return out
+
+
+def solve_all(geom, T_base_flange):
+    """
+    Every DH solution of the flange pose (before joint limits and FK verification).
+
+    :param T_base_flange: ndarray, shape (4, 4), a rigid pose (m).
+    :return: (theta, branch): ndarrays of shape (k, 6) (rad) and (k, 2) (shoulder, elbow
+        signs). May contain duplicates and near-solutions; the caller verifies and dedupes.
+    """
+    pose = pose_vectors(T_base_flange, geom)
+    if geom.spherical:
+        return _solve_spherical(geom, pose)
+    t, flat = _candidate_t6(geom, pose)
+    if t is None:
+        # g vanishes identically or is not a clean degree-10 polynomial: scan every branch.
+        flat = np.array([[0.0, 2.0 * np.pi]])
+        t = np.zeros(0)
+    theta, branch, unresolved = _assign_and_polish(geom, pose, t)
+    # Roots that would not polish (a square-root corner at the reach boundary) are searched
+    # again around their position, like the stretches where g is below its noise.
+    windows = [(a - 1e-3, b + 1e-3) for a, b in flat] + [(x - 1e-4, x + 1e-4) for x in unresolved]
+    for a, b in windows:
+        th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / 1e-5))))
+        theta = np.concatenate([theta, th])
+        branch = np.concatenate([branch, br])
+    return theta, branch
+
+
+def _assign_and_polish(geom, pose, t):
+    """
+    Give each root of g the branch whose f_b vanishes there, and polish it on f_b.
+
+    :return: (theta, branch, unresolved): solutions (k, 6), their (shoulder, elbow) signs
+        (k, 2), and the t6 values whose f_b would not polish below ``_POLISH_ABOVE``.
+    """
+    if t.size == 0:
+        return np.zeros((0, 6)), np.zeros((0, 2)), np.zeros(0)
+    f, theta, ok = branch_eval(geom, pose, t[None, :], _SHOULDERS, _ELBOWS)
+    af = np.where(ok, np.abs(f), np.inf)
+    # The branch that vanishes at a root of g; a second one only where both nearly vanish
+    # (the two elbows meeting at the reach boundary).
+    best = np.min(af, axis=0)
+    pick_b, pick_t = np.nonzero((af < _SELECT_TOL) & (af <= 1e3 * best + 1e-9))
+    theta, fs, ok = theta[pick_b, pick_t], f[pick_b, pick_t], ok[pick_b, pick_t]
+    branch = np.stack([_SHOULDERS[pick_b, 0], _ELBOWS[pick_b, 0]], axis=-1)
+    rough = np.flatnonzero(np.abs(fs) > _POLISH_ABOVE)
+    unresolved = np.zeros(0)
+    if rough.size:
+        ts, ss, es = theta[rough, 5], branch[rough, 0], branch[rough, 1]
+        ts, fr = _polish(geom, pose, ts, ss, es)
+        for j in np.flatnonzero((np.abs(fr) > _POLISH_ABOVE) & (np.abs(fr) < 1e-5)):
+            ts[j], fr[j] = _bracket_refine(geom, pose, float(ts[j]), ss[j], es[j])
+        fs[rough] = fr
+        _, theta[rough], ok[rough] = branch_eval(geom, pose, ts, ss, es)
+        unresolved = ts[np.abs(fr) > _POLISH_ABOVE]
+    keep = ok & (np.abs(fs) < 1e-9)
+    return theta[keep], branch[keep], unresolved
+
+
+def _solve_spherical(geom, pose):
+    """Closed form for a5 = 0: the wrist centre fixes the arm; two wrist flips per arm."""
+    u, v, w, c0 = pose
+    thetas, branches = [], []
+    for s, e in BRANCHES:
+        # With a5 = 0, C does not depend on t6: evaluate the arm once at t6 = 0.
+        _, th, ok = branch_eval(geom, pose, np.zeros(1), s, e)
+        if not ok[0]:
+            continue
+        th1, th2, th3 = th[0, :3]
+        c1, s1 = math.cos(th1), math.sin(th1)
+        c23, s23 = math.cos(th2 + th3), math.sin(th2 + th3)
+        x3 = np.array([c1 * c23, s1 * c23, -s23])
+        y3 = np.array([s1, -c1, 0.0])
+        z3 = np.array([-c1 * s23, -s1 * s23, -c23])
+        # w = -s5 x4 + c5 z3 with x4 = c4 x3 + s4 y3; u . z3 = s5 c6, v . z3 = -s5 s6.
+        c5 = float(np.clip(z3 @ w, -1.0, 1.0))
+        for flip in (1.0, -1.0):
+            s5 = flip * math.sqrt(max(0.0, 1.0 - c5 * c5))
+            if abs(s5) < 1e-12:
+                # Wrist singular (axes 4 and 6 aligned): only theta4 + theta6 is fixed, so
+                # report the member with theta4 = 0.
+                th4, th5 = 0.0, (0.0 if c5 > 0.0 else math.pi)
+                x5 = math.cos(th5) * x3 + math.sin(th5) * z3
+                th6 = math.atan2(u @ y3, u @ x5)      # y5 = -z4 = y3 when theta4 = 0
+                thetas.append([th1, th2, th3, th4, th5, th6])
+                branches.append([s, e])
+                break
+            th4 = math.atan2(-(y3 @ w) / s5, -(x3 @ w) / s5)
+            th5 = math.atan2(s5, c5)
+            th6 = math.atan2(-(v @ z3) / s5, (u @ z3) / s5)
+            thetas.append([th1, th2, th3, th4, th5, th6])
+            branches.append([s, e])
+    return np.array(thetas).reshape(-1, 6), np.array(branches, dtype=float).reshape(-1, 2)
+
+
+# --------------------------------------------------------------------------------------------
+# Scalar branch evaluation (plain Python floats); the warm-start hot path.
+# --------------------------------------------------------------------------------------------
+
+def pose_floats(T_base_flange, geom):
+    """The 12 floats (u, v, w, c0) of a flange pose, for the scalar functions."""
+    m = T_base_flange.tolist()
+    wx, wy, wz = m[0][2], m[1][2], m[2][2]
+    return (m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], wx, wy, wz,
+            m[0][3] - geom.d6 * wx, m[1][3] - geom.d6 * wy, m[2][3] - geom.d6 * wz)
+
+
+def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
+    """
+    ``f_b(t6)`` for one branch in plain Python; the same formulas as :func:`branch_eval`.
+
+    :param P: the 12 floats of :func:`pose_floats`.
+    :return: f (float); with ``angles``, (f, [theta1..theta6], K) where |K| <= 1 is reachable.
+    """
+    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
+    a5 = geom.a5
+    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - geom.a1
+    Py = geom.d1 - Cz
+    P2 = Px * Px + Py * Py
+    K = (P2 - geom.k_sub) / geom.k_div
+    sigma = elbow * math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+    X = geom.a2 * K + geom.L
+    Y = geom.a2 * sigma
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / P2
+    s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / P2
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+    if not angles:
+        return f
+    theta3 = math.atan2(sigma, min(max(K, -1.0), 1.0)) - geom.beta
+    # x3 = (c1 c23, s1 c23, -s23), y3 = (s1, -c1, 0), z3 = (-c1 s23, -s1 s23, -c23).
+    theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
+    c4, s4 = math.cos(theta4), math.sin(theta4)
+    x4x, x4y, x4z = c4 * c1 * c23 + s4 * s1, c4 * s1 * c23 - s4 * c1, -c4 * s23
+    theta5 = math.atan2(-(x5x * c1 * s23 + x5y * s1 * s23 + x5z * c23),
+                        x5x * x4x + x5y * x4y + x5z * x4z)
+    theta = [math.atan2(s1, c1), math.atan2(s23, c23) - theta3, theta3, theta4, theta5, t6]
+    return f, theta, K
+
+
+def local_solve(geom, P, t6, shoulder, elbow, max_iterations=12):
+    """
+    Secant search for the root of f_b nearest ``t6`` along one branch.
+
+    :return: (t6, f, iterations); ``f`` is the residual at the returned ``t6``.
+    """
+    t0, f0 = t6, branch_scalar(geom, P, t6, shoulder, elbow)
+    if abs(f0) <= _F_TOL:
+        return t0, f0, 0
+    t1 = t0 + _NEWTON_H
+    f1 = branch_scalar(geom, P, t1, shoulder, elbow)
+    for it in range(1, max_iterations + 1):
+        if f1 == f0:
+            return t1, f1, it
+        step = -f1 * (t1 - t0) / (f1 - f0)
+        if step > 0.05:
+            step = 0.05
+        elif step < -0.05:
+            step = -0.05
+        t0, f0 = t1, f1
+        t1 = t1 + step
+        f1 = branch_scalar(geom, P, t1, shoulder, elbow)
+        if abs(f1) <= _F_TOL:
+            return t1, f1, it
+    return t1, f1, max_iterations

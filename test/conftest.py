@@ -1,0 +1,27 @@
+"""Shared fixtures and tolerances of the test suite (SI units: metres, radians)."""
+
+import numpy as np
+import pytest
+
+from ma1400_ik.kinematics import RobotModel
+
+#: What every returned solution must satisfy (the documented FK tolerance).
+FK_TOL = 1e-10
+#: How closely a solution must reproduce the configuration a target was made from.
+Q_TOL = 1e-9
+
+
+@pytest.fixture(scope='session')
+def model():
+    return RobotModel.ma1400()
+
+
+def wrap(x):
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(x), 2.0 * np.pi)
+
+
+def random_q_within_limits(model, rng, n):
+    """n configurations drawn uniformly inside the joint limits, shape (n, 6)."""
+    lo, hi = model.qlim[:, 0], model.qlim[:, 1]
+    return lo + (hi - lo) * rng.uniform(size=(n, 6))
