@@ -203,11 +203,15 @@ class RobotModel:
         if method == 'paper':
             return self._ik_paper(T, seed_q)
         ref = self.home if seed_q is None else seed_q
+        local = None
         if seed_q is not None:
-            result = self._ik_local(T, seed_q)
-            if result is not None:
-                return self._check_step(result, seed_q, max_step)
+            local, certified = self._ik_local(T, seed_q)
+            if certified:
+                return self._check_step(local, seed_q, max_step)
         Q, branches, pos_err, ori_err = self._verified_solutions(T)
+        if local is not None:
+            # Verified but not certified nearest: it competes with the enumeration.
+            Q = np.concatenate([Q, local.q[None]])
         if Q.shape[0] == 0:
             return IKResult.failure('unreachable', 'The target pose is out of reach: no joint '
                                     'configuration reaches it.')
@@ -310,12 +314,14 @@ class RobotModel:
 
     def _ik_local(self, T, seed_q):
         """
-        Warm start: follow the seed's branch to the nearest root and accept it only when
-        cheap checks rule out a nearer solution elsewhere; else None (enumerate instead).
+        Warm start: follow the seed's branch to the nearest root.
+
+        :return: (result or None, certified): certified when cheap checks rule out a nearer
+            solution elsewhere; an uncertified result is still FK-verified.
         """
         g = self.geometry
         if g.spherical:
-            return None
+            return None, False
         sign, shift = self._sign_list, self._shift_list
         seed = seed_q.tolist()
         theta_s = [sign[j] * seed[j] + shift[j] for j in range(6)]
@@ -323,10 +329,10 @@ class RobotModel:
         P = offset_wrist.pose_floats(self._flange_pose(T), g)
         t6, f, iterations = offset_wrist.local_solve(g, P, theta_s[5], shoulder, elbow)
         if not abs(f) <= 1e-13:
-            return None
+            return None, False
         f, theta, K = offset_wrist.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
         if not -1.0 <= K <= 1.0:
-            return None
+            return None, False
         q = []
         step = 0.0
         for j in range(6):
@@ -337,17 +343,18 @@ class RobotModel:
             elif v > self._hi_list[j]:
                 v -= TWO_PI
             if not self._lo_list[j] <= v <= self._hi_list[j]:
-                return None
+                return None, False
             step = max(step, abs(v - seed[j]))
             q.append(v)
-        if step > WARM_RADIUS or not self._locally_unique(g, P, t6, shoulder, elbow, K, step):
-            return None
         q = np.array(q)
         pe, oe = pose_errors(self.fk(q), T)
         if not (pe <= self.tolerance and oe <= self.tolerance):
-            return None
-        return IKResult(True, q, 'success', iterations, float(pe), float(oe),
-                        'Solved by a warm start from the seed.', None)
+            return None, False
+        result = IKResult(True, q, 'success', iterations, float(pe), float(oe),
+                          'Solved by a warm start from the seed.', None)
+        certified = step <= WARM_RADIUS and self._locally_unique(g, P, t6, shoulder, elbow, K,
+                                                                 step)
+        return result, certified
 
     @staticmethod
     def _locally_unique(g, P, t6, shoulder, elbow, K, step):
@@ -401,8 +408,9 @@ class RobotModel:
         else:
             guess_theta, guess_branch = spherical_guesses(g, T_f)
             if guess_theta.shape[0] == 0:
-                return IKResult.failure('unreachable', 'The a5 = 0 initial guess has no '
-                                        'solution: the pose is (nearly) out of reach.')
+                return IKResult.failure('not_converged', 'The paper\'s a5 = 0 initial guess '
+                                        'does not exist for this pose (its wrist centre is out '
+                                        'of reach); give a seed or use method="robust".')
             Qg = self.theta_to_q(guess_theta)
             i = int(np.argmin(np.max(np.abs(_wrap(Qg - self.home)), axis=-1)))
             shoulder, elbow = guess_branch[i]

@@ -54,6 +54,7 @@ _GRID_T = 2.0 * np.pi * np.arange(_GRID + 1) / _GRID
 _GRID_COS = np.cos(np.multiply.outer(_GRID_T[:-1], _K))
 _GRID_SIN = np.sin(np.multiply.outer(_GRID_T[:-1], _K))
 _SUBDIVIDE = 16
+_CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 
 
@@ -367,7 +368,16 @@ def _scan_interval(geom, pose, a, b, n=256):
     :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
     """
     t = np.linspace(a, b, n)
-    f, _, ok = branch_eval(geom, pose, t[None, :], _SHOULDERS, _ELBOWS)
+    f, theta_grid, ok = branch_eval(geom, pose, t[None, :], _SHOULDERS, _ELBOWS)
+    thetas, branches = [], []
+    # A branch with f_b = 0 all along is a continuum of solutions (the pose is symmetric
+    # about axis 1): return evenly spaced members instead of bisecting every grid cell.
+    flat_rows = np.all(np.abs(f) < 1e-12, axis=1)
+    for row in np.flatnonzero(flat_rows):
+        pick = np.flatnonzero(ok[row])[::max(1, n // _CONTINUUM_SAMPLES)]
+        thetas.extend(theta_grid[row, pick])
+        branches.extend([[_SHOULDERS[row, 0], _ELBOWS[row, 0]]] * pick.size)
+    f = np.where(flat_rows[:, None], 1.0, f)
     # Outside the reach f_b is continued with the elbow root clipped to 0; roots there are
     # dropped later by the reachability check.
     fl, fr = f[:, :-1], f[:, 1:]
@@ -381,7 +391,6 @@ def _scan_interval(geom, pose, a, b, n=256):
         ts.append(_bracket_refine(geom, pose, float(t[tt]), s, e)[0])
         ss.append(s)
         es.append(e)
-    thetas, branches = [], []
     if ts:
         fs, th, okr = branch_eval(geom, pose, np.array(ts), np.array(ss), np.array(es))
         keep = okr & (np.abs(fs) < 1e-9)

@@ -126,6 +126,9 @@ def rigid_problem(T):
     if not np.all(np.isfinite(T)):
         return 'the pose contains NaN or infinite values'
     R = T[:3, :3]
+    largest = float(np.max(np.abs(R)))
+    if largest > 1.0 + RIGID_TOLERANCE:
+        return 'the rotation is not orthonormal (an entry has magnitude %.3g > 1)' % largest
     deviation = float(np.max(np.abs(R.T @ R - np.eye(3))))
     if deviation > RIGID_TOLERANCE:
         return ('the rotation is not orthonormal (|R^T R - I| = %.3g > %.0e)'

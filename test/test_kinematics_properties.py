@@ -1,0 +1,60 @@
+"""Property tests (hypothesis): round trips and 'never raise on data, never lie'."""
+
+import math
+
+import numpy as np
+from hypothesis import given, HealthCheck, settings, strategies as st
+
+from conftest import FK_TOL
+from ma1400_ik.kinematics import RobotModel, STATUSES
+from ma1400_ik.kinematics.transforms import make_transform, pose_errors, quat_xyzw_to_matrix
+
+MODEL = RobotModel.ma1400()
+angle = st.floats(-math.pi, math.pi, allow_nan=False)
+joints = st.lists(angle, min_size=6, max_size=6).map(np.array)
+anything = st.floats(allow_nan=True, allow_infinity=True, width=64)
+unit = st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4).filter(
+    lambda v: sum(c * c for c in v) > 1e-6)
+coordinate = st.floats(-3.0, 3.0, allow_nan=False)
+SETTINGS = settings(max_examples=300, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+@SETTINGS
+@given(joints)
+def test_every_configuration_is_among_all_solutions(q):
+    T = MODEL.fk(q)
+    S = MODEL.ik_all(T, within_limits=False)
+    d = np.min(np.max(np.abs((S - q + math.pi) % (2 * math.pi) - math.pi), axis=1))
+    phi = MODEL.q_to_theta(q)[2] + MODEL.geometry.beta
+    assert d <= (1e-9 if abs(math.sin(phi)) > 1e-3 else 1e-6)
+
+
+@SETTINGS
+@given(unit, st.lists(coordinate, min_size=3, max_size=3), st.none() | joints)
+def test_random_rigid_poses_never_raise_and_never_lie(quat, xyz, seed):
+    quat = np.array(quat) / np.linalg.norm(quat)
+    T = make_transform(xyz, quat_xyzw_to_matrix(quat))
+    r = MODEL.ik(T, seed=seed)
+    assert r.status in STATUSES and r.message
+    if r.success:
+        pe, oe = pose_errors(MODEL.fk(r.q), T)
+        assert pe <= FK_TOL and oe <= FK_TOL and MODEL.within_limits(r.q)
+    S = MODEL.ik_all(T)
+    if len(S):
+        pe, oe = pose_errors(MODEL.fk(S), T)
+        assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
+    assert (len(S) > 0) == (r.status not in ('unreachable', 'joint_limits')) or seed is not None
+
+
+@SETTINGS
+@given(st.lists(anything, min_size=16, max_size=16))
+def test_garbage_matrices_are_reported_not_raised(values):
+    T = np.array(values).reshape(4, 4)
+    r = MODEL.ik(T)
+    assert r.status in STATUSES
+    if r.success:
+        pe, oe = pose_errors(MODEL.fk(r.q), T)
+        assert pe <= FK_TOL and oe <= FK_TOL
+    Q, ok = MODEL.ik_path(T[None], np.zeros(6))
+    assert ok[0] == r.success or not ok[0]
