@@ -55,6 +55,7 @@ _GRID_COS = np.cos(np.multiply.outer(_GRID_T[:-1], _K))
 _GRID_SIN = np.sin(np.multiply.outer(_GRID_T[:-1], _K))
 _SUBDIVIDE = 16
 _CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
+_MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 
 
@@ -305,6 +306,11 @@ def _candidate_t6(geom, pose):
         if np.any(flat):
             flats.append(np.stack([lo[flat], hi[flat]], axis=-1))
         idx = np.flatnonzero(maybe_root & ~flat)
+        if idx.size > _MAX_UNDECIDED:
+            # A crowd of undecided intervals (a high-order zero of g, where several branches
+            # vanish together): cheaper to scan the branches there than to keep subdividing.
+            flats.append(np.stack([lo[idx], hi[idx]], axis=-1))
+            break
         lo, hi, glo, ghi, change = lo[idx], hi[idx], glo[idx], ghi[idx], change[idx]
         if lo.size == 0:
             break
@@ -352,13 +358,13 @@ def _candidate_t6(geom, pose):
 def _merge_intervals(iv, gap=1e-3):
     """Merge (n, 2) intervals that overlap or lie within ``gap`` of each other."""
     iv = iv[np.argsort(iv[:, 0])]
-    merged = [list(iv[0])]
-    for a, b in iv[1:]:
-        if a <= merged[-1][1] + gap:
-            merged[-1][1] = max(merged[-1][1], b)
-        else:
-            merged.append([a, b])
-    return np.array(merged)
+    reach = np.maximum.accumulate(iv[:, 1])
+    starts = np.concatenate([[True], iv[1:, 0] > reach[:-1] + gap])
+    group = np.cumsum(starts) - 1
+    lo = iv[starts, 0]
+    hi = np.zeros(lo.size)
+    np.maximum.at(hi, group, iv[:, 1])
+    return np.stack([lo, hi], axis=-1)
 
 
 def _scan_interval(geom, pose, a, b, n=256):
@@ -385,14 +391,15 @@ def _scan_interval(geom, pose, a, b, n=256):
     # Sign changes, and local minima of |f| that nearly touch zero (tangencies).
     bi, ti = np.nonzero(fl * fr <= 0.0)
     mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
-    ts, ss, es = [], [], []
-    for bb, tt in zip(np.concatenate([bi, mi]), np.concatenate([ti, mt + 1])):
+    ts, ss, es = _bisect_all(geom, pose, t[ti], t[ti + 1], fl[bi, ti],
+                             _SHOULDERS[bi, 0], _ELBOWS[bi, 0])
+    for bb, tt in zip(mi, mt + 1):
         s, e = _SHOULDERS[bb, 0], _ELBOWS[bb, 0]
-        ts.append(_bracket_refine(geom, pose, float(t[tt]), s, e)[0])
-        ss.append(s)
-        es.append(e)
-    if ts:
-        fs, th, okr = branch_eval(geom, pose, np.array(ts), np.array(ss), np.array(es))
+        ts = np.append(ts, _bracket_refine(geom, pose, float(t[tt]), s, e)[0])
+        ss = np.append(ss, s)
+        es = np.append(es, e)
+    if ts.size:
+        fs, th, okr = branch_eval(geom, pose, ts, ss, es)
         keep = okr & (np.abs(fs) < 1e-9)
         thetas.extend(th[keep])
         branches.extend(np.stack([ss, es], axis=-1)[keep])
@@ -405,6 +412,18 @@ def _scan_interval(geom, pose, a, b, n=256):
                 thetas.append(theta)
                 branches.append([_SHOULDERS[row, 0], e])
     return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+
+
+def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=52):
+    """Bisect many brackets [lo, hi] of f_b at once (f_b(lo) = flo); returns t, s, e."""
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        fm = branch_eval(geom, pose, mid, shoulder, elbow, angles=False)
+        same = fm * flo > 0.0
+        lo = np.where(same, mid, lo)
+        flo = np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+    return 0.5 * (lo + hi), shoulder, elbow
 
 
 def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401):

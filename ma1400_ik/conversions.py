@@ -1,0 +1,77 @@
+"""
+Message <-> numpy conversions for the node, with the checks that turn bad data into a reason.
+
+Each ``*_from_msg`` function returns ``(value, None)`` or ``(None, reason)``: a malformed
+message is data, never an exception.
+"""
+
+import math
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from .kinematics.transforms import make_transform, quat_xyzw_to_matrix
+
+#: A quaternion whose norm differs from 1 by more than this is refused.
+QUATERNION_NORM_TOLERANCE = 1e-6
+
+
+def transform_from_pose_msg(pose):
+    """
+    ``geometry_msgs/Pose`` -> (T (4, 4) in metres, None) or (None, reason).
+
+    The quaternion (x, y, z, w) must be finite and unit length to 1e-6; it is then
+    renormalised so the rotation is orthonormal to rounding.
+    """
+    p, o = pose.position, pose.orientation
+    values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+    if not all(math.isfinite(v) for v in values):
+        return None, 'the target pose contains NaN or infinite values'
+    norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        return None, ('the target orientation is not a unit quaternion (norm %.9g, tolerance '
+                      '%.0e)' % (norm, QUATERNION_NORM_TOLERANCE))
+    quat_xyzw = (o.x / norm, o.y / norm, o.z / norm, o.w / norm)
+    return make_transform((p.x, p.y, p.z), quat_xyzw_to_matrix(quat_xyzw)), None
+
+
+def q_from_joint_state(msg, joint_names):
+    """
+    ``sensor_msgs/JointState`` -> (q (6,) rad in ``joint_names`` order, None) or
+    (None, reason).
+
+    With names, every joint of ``joint_names`` must appear exactly once (other joints are
+    ignored). Without names, exactly six positions are taken in ``joint_names`` order.
+    """
+    names, positions = list(msg.name), list(msg.position)
+    if not names:
+        if len(positions) != 6:
+            return None, ('a joint state without names must have 6 positions, got %d'
+                          % len(positions))
+        q = np.array(positions, dtype=float)
+    else:
+        if len(names) != len(positions):
+            return None, ('the joint state has %d names but %d positions'
+                          % (len(names), len(positions)))
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            return None, 'the joint state names %s more than once' % ', '.join(dup)
+        index = {n: i for i, n in enumerate(names)}
+        missing = [n for n in joint_names if n not in index]
+        if missing:
+            return None, ('the joint state lacks joint(s) %s (expected %s)'
+                          % (', '.join(missing), ', '.join(joint_names)))
+        q = np.array([positions[index[n]] for n in joint_names], dtype=float)
+    if not np.all(np.isfinite(q)):
+        return None, 'the joint state contains NaN or infinite positions'
+    return q, None
+
+
+def joint_state_msg(q, joint_names, stamp=None):
+    """Joint values (6,) rad -> ``sensor_msgs/JointState`` with names and positions."""
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.name = list(joint_names)
+    msg.position = [float(v) for v in q]
+    return msg
