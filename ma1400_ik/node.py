@@ -13,6 +13,7 @@ Interfaces (relative to the node's namespace):
 
 import collections
 import math
+import os
 import sys
 import time
 
@@ -279,6 +280,12 @@ def _plain(value):
 
 def main(args=None):
     """Entry point of ``ros2 run ma1400_ik ik_node``."""
+    argv = sys.argv if args is None else args
+    for i, arg in enumerate(argv[:-1]):
+        # rcl reports an unreadable parameter file in several lines; say it in one.
+        if arg == '--params-file' and not os.access(argv[i + 1], os.R_OK):
+            print('ma1400_ik: cannot read parameter file %s' % argv[i + 1], file=sys.stderr)
+            return 2
     try:
         rclpy.init(args=args)
     except Exception as e:              # e.g. a parameter file rcl itself cannot parse

@@ -1,5 +1,8 @@
 """Shared fixtures and tolerances of the test suite (SI units: metres, radians)."""
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -25,3 +28,10 @@ def random_q_within_limits(model, rng, n):
     """n configurations drawn uniformly inside the joint limits, shape (n, 6)."""
     lo, hi = model.qlim[:, 0], model.qlim[:, 1]
     return lo + (hi - lo) * rng.uniform(size=(n, 6))
+
+
+# ROS isolation for the node tests: a domain of our own, loopback discovery, logs in a
+# temporary ROS_HOME. Set before anything calls rclpy.init().
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_HOME', tempfile.mkdtemp(prefix='ma1400_ik_ros_home_'))

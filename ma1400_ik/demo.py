@@ -1,0 +1,190 @@
+"""
+The main job: start the installed ``ik_node`` with a parameter file, stream a weld seam
+through it as a client would, and report.
+
+The seam is a 0.3 m line and a half circle of 0.1 m radius at fixed tool orientation,
+streamed on ``/ma1400_ik/target_pose`` at 250 Hz; the solutions come back on
+``/ma1400_ik/joint_solution``. One ``/ma1400_ik/solve_ik`` call with ``all_solutions`` shows
+every solution of a seam pose. Run it with ``./run.sh demo`` (or ``python -m
+ma1400_ik.demo`` in a built, sourced workspace).
+"""
+
+import argparse
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from .kinematics import RobotModel
+from .kinematics.transforms import matrix_to_quat_xyzw, pose_errors
+
+START_Q = np.array([0.0, 0.35, -0.25, 0.0, 1.2, 0.0])   # rad: a seam in front of the robot
+
+
+def seam(model, n_line, n_arc):
+    """Tool poses (n_line + n_arc, 4, 4): a line along +y, then a half circle, fixed R."""
+    T0 = model.fk(START_Q)
+    Ts = np.repeat(T0[None], n_line + n_arc, axis=0)
+    s = np.linspace(0.0, 1.0, n_line)
+    Ts[:n_line, :3, 3] += np.outer(s, [0.0, 0.3, 0.0])
+    end = Ts[n_line - 1, :3, 3]
+    centre = end + np.array([0.1, 0.0, 0.0])
+    angle = math.pi + np.linspace(0.0, math.pi, n_arc + 1)[1:]
+    Ts[n_line:, :3, 3] = centre + 0.1 * np.stack(
+        [np.cos(angle), -np.sin(angle), np.zeros_like(angle)], axis=-1)
+    return Ts
+
+
+def find_executable():
+    """The installed ik_node, found through AMENT_PREFIX_PATH as ``ros2 run`` would."""
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        exe = os.path.join(prefix, 'lib', 'ma1400_ik', 'ik_node')
+        if os.access(exe, os.X_OK):
+            return exe
+    raise SystemExit('ik_node is not installed: run ./run.sh demo (it builds the workspace)')
+
+
+def default_config():
+    here = os.path.dirname(os.path.abspath(__file__))
+    for path in (os.path.join(here, '..', 'config', 'ma1400.yaml'),):
+        if os.path.exists(path):
+            return os.path.normpath(path)
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        path = os.path.join(prefix, 'share', 'ma1400_ik', 'config', 'ma1400.yaml')
+        if os.path.exists(path):
+            return path
+    raise SystemExit('no config/ma1400.yaml found; pass --config')
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--config', default=None, help='node parameter file')
+    parser.add_argument('--rate', type=float, default=250.0, help='targets per second')
+    parser.add_argument('--seconds', type=float, default=4.0, help='length of the seam')
+    args = parser.parse_args(argv)
+    config = args.config or default_config()
+    model = RobotModel.from_yaml(config)
+    n = max(2, int(args.rate * args.seconds))
+    Ts = seam(model, n // 2, n - n // 2)
+
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 100)))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    node_proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file', config])
+    try:
+        report = stream(model, Ts, args.rate)
+    finally:
+        node_proc.send_signal(signal.SIGINT)
+        try:
+            code = node_proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node_proc.kill()
+            code = 'killed'
+    print(report)
+    print('node stopped with SIGINT, exit code %s' % code)
+    return 0 if code == 0 else 1
+
+
+def stream(model, Ts, rate):
+    """Send every pose at ``rate`` Hz, collect the answers, call the service; a report."""
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from ma1400_ik_interfaces.srv import SolveIK
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    rclpy.init()
+    client = Node('ma1400_ik_demo_client')
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
+    sent, answers = {}, {}
+
+    def on_solution(msg):
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if key in sent:
+            answers[sent[key][0]] = (time.perf_counter() - sent[key][1], np.array(msg.position))
+
+    client.create_subscription(JointState, '/ma1400_ik/joint_solution', on_solution, qos)
+    srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+    try:
+        if not srv.wait_for_service(timeout_sec=20.0):
+            return 'the node did not come up within 20 s'
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(client, timeout_sec=0.05)
+        messages = [pose_msg(PoseStamped, T) for T in Ts]
+        period = 1.0 / rate
+        t_next = time.perf_counter()
+        for i, msg in enumerate(messages):
+            while time.perf_counter() < t_next:
+                rclpy.spin_once(client, timeout_sec=max(0.0, t_next - time.perf_counter()))
+            msg.header.stamp = client.get_clock().now().to_msg()
+            sent[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = (i, time.perf_counter())
+            pub.publish(msg)
+            t_next += period
+        deadline = time.monotonic() + 2.0
+        while len(answers) < len(messages) and time.monotonic() < deadline:
+            rclpy.spin_once(client, timeout_sec=0.05)
+        # The node's seed is now the end of the seam: ask for every solution there.
+        request = SolveIK.Request(all_solutions=True)
+        request.target = messages[-1]
+        future = srv.call_async(request)
+        rclpy.spin_until_future_complete(client, future, timeout_sec=10.0)
+        response = future.result()
+    finally:
+        client.destroy_node()
+        rclpy.try_shutdown()
+    return format_report(model, Ts, answers, response)
+
+
+def pose_msg(PoseStamped, T):
+    msg = PoseStamped()
+    msg.header.frame_id = 'base_link'
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in T[:3, 3])
+    qx, qy, qz, qw = matrix_to_quat_xyzw(T[:3, :3])
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
+    return msg
+
+
+def format_report(model, Ts, answers, response):
+    lines = ['ma1400_ik demo: a weld seam (0.3 m line + 0.1 m half circle, fixed tool '
+             'orientation) streamed through the node']
+    solved = sorted(answers)
+    lines.append('  targets sent %d, solved %d' % (len(Ts), len(solved)))
+    if solved:
+        Q = np.array([answers[i][1] for i in solved])
+        pe, oe = pose_errors(model.fk(Q), Ts[solved])
+        rtt = np.array([answers[i][0] for i in solved]) * 1e3
+        steps = np.max(np.abs(np.diff(Q, axis=0)), axis=1) if len(Q) > 1 else np.zeros(1)
+        lines.append('  worst FK error (our own FK): %.2e m, %.2e rad' % (pe.max(), oe.max()))
+        lines.append('  largest joint step between consecutive solutions: %.4f rad'
+                     % steps.max())
+        lines.append('  round trip (publish -> solution received): p50 %.2f ms, p99 %.2f ms'
+                     % (np.percentile(rtt, 50), np.percentile(rtt, 99)))
+    if response is None:
+        lines.append('  solve_ik: no answer')
+        return '\n'.join(lines)
+    lines.append('  solve_ik(all_solutions) on the last seam pose: %s (code %d), %d solutions '
+                 'within the limits:' % (response.message, response.error_code,
+                                         len(response.solutions)))
+    header = '    %-3s %-22s' % ('#', 'shoulder/elbow/wrist') + ''.join(
+        '%9s' % n.replace('joint_', '') for n in model.joint_names) + '   FK err (m)'
+    lines.append(header)
+    for k, js in enumerate(response.solutions):
+        q = np.array(js.position)
+        b = model.branch_of(q)
+        pe, _ = pose_errors(model.fk(q), Ts[-1])
+        lines.append('    %-3d %-22s' % (k, '%s/%s/%s' % (b['shoulder'], b['elbow'], b['wrist']))
+                     + ''.join('%9.2f' % math.degrees(v) for v in q) + '   %.1e' % pe)
+    lines.append('    (joint values in degrees, nearest to the node\'s seed first)')
+    return '\n'.join(lines)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The project's two commands (and two helpers). Each sets everything up first:
+# a project-local .venv from the pinned wheels and a colcon build of both packages
+# (idempotent; seconds when already done).
+#
+#   ./run.sh demo    set up, then stream a weld seam through the running node and report
+#   ./run.sh test    set up, then run the whole test suite (what CI runs)
+#   ./run.sh bench   set up, then print the solver and node benchmarks
+#   ./run.sh setup   set up only
+set -eo pipefail
+cd "$(dirname "$0")"
+
+setup() {
+    if [ ! -x .venv/bin/python ]; then
+        python3 -m venv .venv
+    fi
+    local want
+    want=$(cat requirements.txt requirements-lock.txt | sha256sum | cut -d' ' -f1)
+    if [ "$(cat .venv/.requirements.sha 2>/dev/null)" != "$want" ]; then
+        echo "[setup] installing the pinned wheels into .venv (about a minute the first time)"
+        .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt \
+            -c requirements-lock.txt
+        echo "$want" > .venv/.requirements.sha
+    fi
+    # shellcheck disable=SC1091
+    . .venv/bin/activate
+    export AMENT_PREFIX_PATH="$VIRTUAL_ENV" CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
+    echo "[setup] colcon build (ma1400_ik_interfaces, ma1400_ik)"
+    if ! colcon build --event-handlers console_cohesion- console_stderr- status- \
+            > log/colcon_build_output.txt 2>&1 < /dev/null; then
+        cat log/colcon_build_output.txt
+        echo "[setup] colcon build failed" >&2
+        exit 1
+    fi
+    # shellcheck disable=SC1091
+    . install/setup.bash
+    # ROS writes a log file per process: keep them inside the project.
+    export ROS_HOME="${ROS_HOME:-$PWD/.ros_home}"
+    export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+}
+
+mkdir -p log
+case "${1:-}" in
+    setup) setup ;;
+    demo) setup; shift; exec python -m ma1400_ik.demo "$@" ;;
+    test) setup; shift; exec python -m pytest -q test "$@" ;;
+    bench) setup; shift; python -m ma1400_ik.bench "$@"; exec python -m ma1400_ik.bench_node ;;
+    *) echo "usage: ./run.sh demo | test | bench | setup" >&2; exit 2 ;;
+esac

@@ -1,0 +1,159 @@
+"""
+The installed ``ik_node`` executable, started as a user would and talked to over DDS from
+this process (own domain, loopback discovery, temporary ROS_HOME; see conftest).
+"""
+
+import os
+import signal
+import subprocess
+import time
+
+from geometry_msgs.msg import PoseStamped
+from ma1400_ik_interfaces.srv import SolveIK
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from conftest import FK_TOL
+from ma1400_ik.demo import find_executable, pose_msg
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.transforms import pose_errors
+
+CONFIG = os.path.abspath('config/ma1400.yaml')
+MODEL = RobotModel.ma1400()
+Q0 = np.array([0.1, 0.5, -0.2, 0.2, 1.0, 0.3])
+
+
+def start(params_file=CONFIG, extra=()):
+    return subprocess.Popen([find_executable(), '--ros-args', '--params-file', params_file,
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def stop(proc, sig=signal.SIGINT):
+    proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail('the node did not stop within 10 s of %s' % sig)
+    return proc.returncode, out, err
+
+
+@pytest.fixture
+def client():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('process_test_client', context=context)
+    node.executor_ = SingleThreadedExecutor(context=context)
+    node.executor_.add_node(node)
+    yield node
+    node.executor_.shutdown()
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def call(node, srv, request, timeout=10.0):
+    future = srv.call_async(request)
+    node.executor_.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done()
+    return future.result()
+
+
+def spin_once(node, timeout):
+    node.executor_.spin_once(timeout_sec=timeout)
+
+
+def test_service_and_stream_over_dds_then_sigint(client):
+    proc = start()
+    try:
+        srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+        assert srv.wait_for_service(timeout_sec=20.0), 'node did not come up'
+        T = MODEL.fk(Q0)
+        request = SolveIK.Request(target=pose_msg(PoseStamped, T), all_solutions=True)
+        request.seed = JointState(name=MODEL.joint_names, position=list(Q0 + 0.01))
+        r = call(client, srv, request)
+        assert r.success and len(r.solutions) >= 1
+        np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        got = []
+        client.create_subscription(JointState, '/ma1400_ik/joint_solution', got.append, qos)
+        pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
+        end = time.monotonic() + 10.0
+        while (pub.get_subscription_count() == 0 or len(client.get_publishers_info_by_topic(
+                '/ma1400_ik/joint_solution')) == 0) and time.monotonic() < end:
+            spin_once(client, 0.05)
+        Ts = []
+        for k in range(100):
+            Tk = T.copy()
+            Tk[2, 3] += 0.001 * k
+            Ts.append(Tk)
+            msg = pose_msg(PoseStamped, Tk)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 10, k
+            pub.publish(msg)
+            t_next = time.monotonic() + 0.004                 # 250 Hz
+            while time.monotonic() < t_next:
+                spin_once(client, 0.001)
+        end = time.monotonic() + 5.0
+        while len(got) < len(Ts) and time.monotonic() < end:
+            spin_once(client, 0.05)
+        assert [m.header.stamp.nanosec for m in got] == list(range(100))
+        Q = np.array([m.position for m in got])
+        pe, oe = pose_errors(MODEL.fk(Q), np.array(Ts))
+        assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
+        assert np.max(np.abs(np.diff(Q, axis=0))) < 0.01
+    finally:
+        code, out, err = stop(proc)
+    assert code == 0, err
+
+
+def test_sigterm_is_a_clean_exit(client):
+    proc = start()
+    srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+    assert srv.wait_for_service(timeout_sec=20.0)
+    code, out, err = stop(proc, signal.SIGTERM)
+    assert code == 0, err
+
+
+def write(tmp_path, text):
+    path = tmp_path / 'params.yaml'
+    path.write_text(text)
+    return str(path)
+
+
+BAD_FILES = {
+    'unsupported_geometry': ('ma1400_ik:\n  ros__parameters:\n'
+                             '    dh:\n      alpha: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n', 'alpha1'),
+    'inverted_limits': ('ma1400_ik:\n  ros__parameters:\n    joint_limits:\n'
+                        '      lower: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n'
+                        '      upper: [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n', 'lower'),
+    'wrong_type': ('ma1400_ik:\n  ros__parameters:\n    max_joint_step: fast\n',
+                   'max_joint_step'),
+    'int_for_double': ('ma1400_ik:\n  ros__parameters:\n    solver:\n      tolerance: 1\n',
+                       'solver.tolerance'),
+    'wrong_length': ('ma1400_ik:\n  ros__parameters:\n    dh:\n      a: [0.1, 0.2]\n',
+                     'dh.a'),
+}
+
+
+@pytest.mark.parametrize('case', sorted(BAD_FILES))
+def test_bad_parameter_file_stops_startup_with_one_line(tmp_path, case):
+    text, words = BAD_FILES[case]
+    proc = start(write(tmp_path, text))
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 2, (out, err)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and words in lines[0], err
+
+
+def test_missing_parameter_file(tmp_path):
+    proc = start(str(tmp_path / 'absent.yaml'))
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and 'absent.yaml' in lines[0], err
