@@ -347,7 +347,7 @@ class RobotModel:
             step = max(step, abs(v - seed[j]))
             q.append(v)
         q = np.array(q)
-        pe, oe = pose_errors(self.fk(q), T)
+        pe, oe = self._residual(q, T)
         if not (pe <= self.tolerance and oe <= self.tolerance):
             return None, False
         result = IKResult(True, q, 'success', iterations, float(pe), float(oe),
@@ -356,24 +356,54 @@ class RobotModel:
                                                                  step)
         return result, certified
 
+    def _residual(self, q, T):
+        """FK residual (m, rad) of one configuration; plain Python when there is no tool/base."""
+        if not self._plain:
+            pe, oe = pose_errors(self.fk(q), T)
+            return float(pe), float(oe)
+        sign, shift = self._sign_list, self._shift_list
+        qq = q.tolist()
+        m = self.dh.fk_list([sign[j] * qq[j] + shift[j] for j in range(6)])
+        t = T.tolist()
+        pe = math.sqrt((m[9] - t[0][3]) ** 2 + (m[10] - t[1][3]) ** 2 + (m[11] - t[2][3]) ** 2)
+        # D = R_fk^T R_target: its trace and skew part give the angle (accurate near 0).
+        d = [[m[i] * t[0][j] + m[3 + i] * t[1][j] + m[6 + i] * t[2][j] for j in range(3)]
+             for i in range(3)]
+        sin_angle = 0.5 * math.sqrt((d[2][1] - d[1][2]) ** 2 + (d[0][2] - d[2][0]) ** 2
+                                    + (d[1][0] - d[0][1]) ** 2)
+        cos_angle = 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0)
+        return pe, math.atan2(sin_angle, cos_angle)
+
     @staticmethod
     def _locally_unique(g, P, t6, shoulder, elbow, K, step):
         """
-        Sufficient checks that no other solution lies within ``step`` of the seed.
+        Checks that no other solution lies within ``step`` (rad, every joint) of the seed.
 
-        A nearer solution would have theta6 within 2 step of this one's. On this branch, f_b
-        must stay within 50 % of its tangent line across that window; the other elbow must be
-        further than the window (elbow angle) and the other shoulder (C far from axis 1).
+        Such a solution would be within 2 step of this one in every joint, so its theta6 lies
+        in the window ``|t6' - t6| < w = 2 step``, over which C moves by at most a5 w:
+
+        - other shoulder: theta1 differs by pi less the angle a5 w subtends at axis 1;
+        - other elbow: theta3 differs by phi + phi' (or 2 pi minus it), with the elbow angle
+          phi' bounded through |dK| <= (2 |P| a5 w + (a5 w)^2) / (2 a2 L);
+        - same branch: f_b stays within 50 % of its tangent line at four points of the window
+          (a sampled check, not a bound).
         """
         window = 2.0 * step + 0.02
-        phi = math.acos(max(-1.0, min(1.0, K)))
-        if min(phi, math.pi - phi) < window + 0.05:
-            return False
+        margin = 2.0 * step + 0.05
         ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
         ct, st = math.cos(t6), math.sin(t6)
         Cx = cx - g.a5 * (ct * ux - st * vx)
         Cy = cy - g.a5 * (ct * uy - st * vy)
-        if math.hypot(Cx, Cy) < 4.0 * g.a5 + 0.05:
+        Cz = cz - g.a5 * (ct * uz - st * vz)
+        rho = math.hypot(Cx, Cy)
+        moved = g.a5 * window
+        if not moved < rho or math.pi - math.asin(moved / rho) < margin:
+            return False
+        radial = shoulder * rho - g.a1
+        dK = (2.0 * math.hypot(radial, g.d1 - Cz) * moved + moved * moved) / g.k_div
+        phi_min = math.acos(min(1.0, K + dK))
+        phi_max = math.acos(max(-1.0, K - dK))
+        if 2.0 * phi_min < margin or 2.0 * math.pi - 2.0 * phi_max < margin:
             return False
         h = 1e-6
         slope = (offset_wrist.branch_scalar(g, P, t6 + h, shoulder, elbow)

@@ -56,6 +56,7 @@ _GRID_SIN = np.sin(np.multiply.outer(_GRID_T[:-1], _K))
 _SUBDIVIDE = 16
 _CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
+_SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 
 
@@ -414,16 +415,34 @@ def _scan_interval(geom, pose, a, b, n=256):
     return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
 
 
-def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=52):
-    """Bisect many brackets [lo, hi] of f_b at once (f_b(lo) = flo); returns t, s, e."""
+def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
+    """
+    Close many brackets [lo, hi] of f_b at once (f_b(lo) = flo) by the Illinois method:
+    regula falsi that halves a stale end's value, so it never stalls; bisection where the
+    secant point leaves the bracket.
+
+    :return: (t, shoulder, elbow).
+    """
+    if lo.size == 0:
+        return lo, shoulder, elbow
+    fhi = branch_eval(geom, pose, hi, shoulder, elbow, angles=False)
+    side = np.zeros(lo.shape)
+    x = 0.5 * (lo + hi)
     for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        fm = branch_eval(geom, pose, mid, shoulder, elbow, angles=False)
-        same = fm * flo > 0.0
-        lo = np.where(same, mid, lo)
-        flo = np.where(same, fm, flo)
-        hi = np.where(same, hi, mid)
-    return 0.5 * (lo + hi), shoulder, elbow
+        denom = fhi - flo
+        x = np.where(denom != 0.0, (lo * fhi - hi * flo) / np.where(denom != 0.0, denom, 1.0),
+                     0.5 * (lo + hi))
+        x = np.where((x > lo) & (x < hi), x, 0.5 * (lo + hi))
+        fx = branch_eval(geom, pose, x, shoulder, elbow, angles=False)
+        same = fx * flo > 0.0
+        lo, flo = np.where(same, x, lo), np.where(same, fx, flo)
+        hi, fhi = np.where(same, hi, x), np.where(same, fhi, fx)
+        fhi = np.where(same & (side > 0), 0.5 * fhi, fhi)
+        flo = np.where(~same & (side < 0), 0.5 * flo, flo)
+        side = np.where(same, 1.0, -1.0)
+        if np.all((np.abs(fx) <= _F_TOL) | (hi - lo <= 4e-16 * np.maximum(1.0, np.abs(lo)))):
+            break
+    return x, shoulder, elbow
 
 
 def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401):
@@ -513,9 +532,10 @@ def solve_all(geom, T_base_flange):
     theta, branch, unresolved = _assign_and_polish(geom, pose, t)
     # Roots that would not polish (a square-root corner at the reach boundary) are searched
     # again around their position, like the stretches where g is below its noise.
-    windows = [(a - 1e-3, b + 1e-3) for a, b in flat] + [(x - 1e-4, x + 1e-4) for x in unresolved]
+    windows = ([(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
+               + [(x - 1e-4, x + 1e-4) for x in unresolved])
     for a, b in windows:
-        th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / 1e-5))))
+        th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
         theta = np.concatenate([theta, th])
         branch = np.concatenate([branch, br])
     return theta, branch
