@@ -327,7 +327,8 @@ class RobotModel:
         theta_s = [sign[j] * seed[j] + shift[j] for j in range(6)]
         shoulder, elbow = self._arm_branch(theta_s)
         P = offset_wrist.pose_floats(self._flange_pose(T), g)
-        t6, f, iterations = offset_wrist.local_solve(g, P, theta_s[5], shoulder, elbow)
+        t6, f, iterations, slope = offset_wrist.local_solve(g, P, theta_s[5], shoulder,
+                                                             elbow)
         if not abs(f) <= 1e-13:
             return None, False
         f, theta, K = offset_wrist.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
@@ -353,7 +354,7 @@ class RobotModel:
         result = IKResult(True, q, 'success', iterations, float(pe), float(oe),
                           'Solved by a warm start from the seed.', None)
         certified = step <= WARM_RADIUS and self._locally_unique(g, P, t6, shoulder, elbow, K,
-                                                                 step)
+                                                                 step, slope)
         return result, certified
 
     def _residual(self, q, T):
@@ -375,7 +376,7 @@ class RobotModel:
         return pe, math.atan2(sin_angle, cos_angle)
 
     @staticmethod
-    def _locally_unique(g, P, t6, shoulder, elbow, K, step):
+    def _locally_unique(g, P, t6, shoulder, elbow, K, step, slope):
         """
         Checks that no other solution lies within ``step`` (rad, every joint) of the seed.
 
@@ -405,10 +406,7 @@ class RobotModel:
         phi_max = math.acos(max(-1.0, K - dK))
         if 2.0 * phi_min < margin or 2.0 * math.pi - 2.0 * phi_max < margin:
             return False
-        h = 1e-6
-        slope = (offset_wrist.branch_scalar(g, P, t6 + h, shoulder, elbow)
-                 - offset_wrist.branch_scalar(g, P, t6 - h, shoulder, elbow)) / (2.0 * h)
-        if slope == 0.0:
+        if slope == 0.0:      # the secant's last slope estimate of f_b' at t6
             return False
         for x in (-window, -0.5 * window, 0.5 * window, window):
             fx = offset_wrist.branch_scalar(g, P, t6 + x, shoulder, elbow)

@@ -666,17 +666,19 @@ def local_solve(geom, P, t6, shoulder, elbow, max_iterations=12):
     """
     Secant search for the root of f_b nearest ``t6`` along one branch.
 
-    :return: (t6, f, iterations); ``f`` is the residual at the returned ``t6``.
+    :return: (t6, f, iterations, slope): ``f`` is the residual at the returned ``t6`` and
+        ``slope`` the last secant estimate of f_b' there (0 when unknown).
     """
     t0, f0 = t6, branch_scalar(geom, P, t6, shoulder, elbow)
-    if abs(f0) <= _F_TOL:
-        return t0, f0, 0
     t1 = t0 + _NEWTON_H
     f1 = branch_scalar(geom, P, t1, shoulder, elbow)
+    if abs(f0) <= _F_TOL:
+        return t0, f0, 0, (f1 - f0) / _NEWTON_H
     for it in range(1, max_iterations + 1):
         if f1 == f0:
-            return t1, f1, it
-        step = -f1 * (t1 - t0) / (f1 - f0)
+            return t1, f1, it, 0.0
+        slope = (f1 - f0) / (t1 - t0)
+        step = -f1 / slope
         if step > 0.05:
             step = 0.05
         elif step < -0.05:
@@ -685,5 +687,5 @@ def local_solve(geom, P, t6, shoulder, elbow, max_iterations=12):
         t1 = t1 + step
         f1 = branch_scalar(geom, P, t1, shoulder, elbow)
         if abs(f1) <= _F_TOL:
-            return t1, f1, it
-    return t1, f1, max_iterations
+            return t1, f1, it, slope
+    return t1, f1, max_iterations, 0.0

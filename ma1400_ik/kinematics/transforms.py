@@ -120,22 +120,34 @@ def rigid_problem(T):
     """
     Say what, if anything, keeps ``T`` from being a finite rigid transform.
 
+    Plain Python on purpose: this runs before every solve.
+
     :param T: ndarray, shape (4, 4).
     :return: None when ``T`` is rigid, else a sentence naming the problem.
     """
-    if not np.all(np.isfinite(T)):
+    m = T.tolist()
+    if not all(math.isfinite(v) for row in m for v in row):
         return 'the pose contains NaN or infinite values'
-    R = T[:3, :3]
-    largest = float(np.max(np.abs(R)))
+    c0 = (m[0][0], m[1][0], m[2][0])
+    c1 = (m[0][1], m[1][1], m[2][1])
+    c2 = (m[0][2], m[1][2], m[2][2])
+    largest = max(abs(v) for v in c0 + c1 + c2)
     if largest > 1.0 + RIGID_TOLERANCE:
         return 'the rotation is not orthonormal (an entry has magnitude %.3g > 1)' % largest
-    deviation = float(np.max(np.abs(R.T @ R - np.eye(3))))
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    deviation = max(abs(dot(c0, c0) - 1.0), abs(dot(c1, c1) - 1.0), abs(dot(c2, c2) - 1.0),
+                    abs(dot(c0, c1)), abs(dot(c0, c2)), abs(dot(c1, c2)))
     if deviation > RIGID_TOLERANCE:
         return ('the rotation is not orthonormal (|R^T R - I| = %.3g > %.0e)'
                 % (deviation, RIGID_TOLERANCE))
-    if np.linalg.det(R) < 0.0:
+    cross = (c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2],
+             c0[0] * c1[1] - c0[1] * c1[0])
+    if dot(cross, c2) < 0.0:
         return 'the rotation is a reflection (det R < 0)'
-    if np.any(T[3] != (0.0, 0.0, 0.0, 1.0)):
+    if m[3] != [0.0, 0.0, 0.0, 1.0]:
         return 'the last row of the pose is not (0, 0, 0, 1)'
     return None
 
