@@ -279,30 +279,28 @@ class RobotModel:
         pe, oe = pose_errors(self.fk(Q), T)
         good = (pe <= self.tolerance) & (oe <= self.tolerance)
         Q, branches, pe, oe = Q[good], branches[good], pe[good], oe[good]
-        keep = []
-        for i in np.argsort(pe + oe, kind='stable'):
-            if all(np.max(np.abs(_wrap(Q[i] - Q[j]))) > DUPLICATE_TOLERANCE for j in keep):
-                keep.append(i)
-        keep = np.array(sorted(keep), dtype=int)
+        # Keep the most accurate of each group of duplicates.
+        order = np.argsort(pe + oe, kind='stable')
+        Q, branches, pe, oe = Q[order], branches[order], pe[order], oe[order]
+        near = np.max(np.abs(_wrap(Q[:, None, :] - Q[None, :, :])), axis=-1) <= DUPLICATE_TOLERANCE
+        duplicate = np.any(np.tril(near, -1), axis=1)
+        keep = np.flatnonzero(~duplicate)
         return Q[keep], branches[keep], pe[keep], oe[keep]
 
     def _windings_within_limits(self, Q):
         """Every 2 pi representative of each row of Q that lies within the limits."""
+        lo, hi = self._lo_list, self._hi_list
         out = []
-        lo, hi = self.qlim[:, 0] - LIMIT_SLACK, self.qlim[:, 1] + LIMIT_SLACK
-        shifts = TWO_PI * np.arange(-2, 3)
-        for q in Q:
-            options = []
+        for q in Q.tolist():
+            rows = [[]]
             for j in range(6):
-                cand = q[j] + shifts
-                cand = cand[(cand >= lo[j]) & (cand <= hi[j])]
-                if cand.size == 0:
+                options = [v for v in (q[j] - 2 * TWO_PI, q[j] - TWO_PI, q[j], q[j] + TWO_PI,
+                                       q[j] + 2 * TWO_PI) if lo[j] <= v <= hi[j]]
+                rows = [r + [v] for r in rows for v in options]
+                if not rows:
                     break
-                options.append(cand)
-            else:
-                grids = np.meshgrid(*options, indexing='ij')
-                out.append(np.stack([gr.ravel() for gr in grids], axis=-1))
-        return np.concatenate(out) if out else np.zeros((0, 6))
+            out.extend(rows)
+        return np.array(out, dtype=float).reshape(-1, 6)
 
     def _arm_branch(self, theta):
         """Shoulder and elbow signs of DH angles (list of 6 floats)."""

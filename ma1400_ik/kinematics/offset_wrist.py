@@ -41,7 +41,7 @@ _POLY_DEGREE = 10
 _CIRCLE_TOL = 1e-2       # |log|z|| below this makes a root a candidate (verification decides)
 _SELECT_TOL = 5e-2       # |f_b| below this at a candidate: polish that branch
 _F_TOL = 1e-14           # |f_b| at which polishing stops
-_POLISH_ABOVE = 1e-13    # candidates with a larger |f_b| are polished
+_POLISH_ABOVE = 1e-12    # candidates with a larger |f_b| are polished
 _NEWTON_H = 1e-7         # forward-difference step for f_b' (rad)
 _SHOULDERS = np.array([b[0] for b in BRANCHES], dtype=float)[:, None]
 _ELBOWS = np.array([b[1] for b in BRANCHES], dtype=float)[:, None]
@@ -290,7 +290,10 @@ def _candidate_t6(geom, pose):
     a_k[0] *= 0.5
     b_k = -spectrum[:d + 1].imag
     m2 = float(_K2 @ (np.abs(a_k) + np.abs(b_k)))
-    noise = 1e-13 * float(np.sum(np.abs(a_k)) + np.sum(np.abs(b_k)))
+    # Rounding noise of g's values, measured on this pose: the spectrum beyond degree 10 is
+    # pure rounding, so its size (with a wide margin) bounds the error of every value of g.
+    total = float(np.sum(np.abs(a_k)) + np.sum(np.abs(b_k)))
+    noise = 20.0 * float(np.sum(np.abs(spectrum[d + 1:]))) + 1e-15 * total
     gw = _GRID_COS @ a_k + _GRID_SIN @ b_k
     gw = np.append(gw, gw[0])
     lo, hi, glo, ghi = _GRID_T[:-1], _GRID_T[1:], gw[:-1], gw[1:]
@@ -307,7 +310,7 @@ def _candidate_t6(geom, pose):
         if np.any(flat):
             flats.append(np.stack([lo[flat], hi[flat]], axis=-1))
         idx = np.flatnonzero(maybe_root & ~flat)
-        if idx.size > _MAX_UNDECIDED:
+        if level >= 2 and idx.size > _MAX_UNDECIDED:
             # A crowd of undecided intervals (a high-order zero of g, where several branches
             # vanish together): cheaper to scan the branches there than to keep subdividing.
             flats.append(np.stack([lo[idx], hi[idx]], axis=-1))
