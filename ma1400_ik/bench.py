@@ -7,7 +7,6 @@ Prints ours beside Robotics Toolbox's compiled Levenberg-Marquardt (``ETS.ik_LM`
 """
 
 import argparse
-import math
 import time
 
 import numpy as np

@@ -22,7 +22,7 @@ from .kinematics import RobotModel
 
 
 def echo_main():
-    """A do-nothing node with the same topics: PoseStamped in, JointState out."""
+    """Run a do-nothing node with the same topics: PoseStamped in, JointState out."""
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import ExternalShutdownException
@@ -175,7 +175,7 @@ def main(argv=None):
     ours, calls = measure('ik_node', [find_executable(), '--ros-args', '--params-file', config],
                           messages, runs, args.service_calls, model)
     for (rate, _, _, _, rtt_e), (_, _, sent, got, rtt_o) in zip(echo, ours):
-        print('  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node\'s'
+        print("  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node's"
               % (rate, np.percentile(rtt_o, 50) / np.percentile(rtt_e, 50)))
     return 0
 

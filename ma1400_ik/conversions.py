@@ -37,8 +37,9 @@ def transform_from_pose_msg(pose):
 
 def q_from_joint_state(msg, joint_names):
     """
-    ``sensor_msgs/JointState`` -> (q (6,) rad in ``joint_names`` order, None) or
-    (None, reason).
+    Convert ``sensor_msgs/JointState`` to joint values in ``joint_names`` order.
+
+    Returns (q (6,) rad, None) or (None, reason).
 
     With names, every joint of ``joint_names`` must appear exactly once (other joints are
     ignored). Without names, exactly six positions are taken in ``joint_names`` order.

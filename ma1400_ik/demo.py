@@ -1,6 +1,7 @@
 """
-The main job: start the installed ``ik_node`` with a parameter file, stream a weld seam
-through it as a client would, and report.
+The main job: run the installed ``ik_node`` and stream a weld seam through it.
+
+It starts the node with a parameter file, streams the seam as a client would, and reports.
 
 The seam is a 0.3 m line and a half circle of 0.1 m radius at fixed tool orientation,
 streamed on ``/ma1400_ik/target_pose`` at 250 Hz; the solutions come back on
@@ -41,7 +42,7 @@ def seam(model, n_line, n_arc):
 
 
 def find_executable():
-    """The installed ik_node, found through AMENT_PREFIX_PATH as ``ros2 run`` would."""
+    """Find the installed ik_node through AMENT_PREFIX_PATH, as ``ros2 run`` would."""
     for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
         exe = os.path.join(prefix, 'lib', 'ma1400_ik', 'ik_node')
         if os.access(exe, os.X_OK):
@@ -182,7 +183,7 @@ def format_report(model, Ts, answers, response):
         pe, _ = pose_errors(model.fk(q), Ts[-1])
         lines.append('    %-3d %-22s' % (k, '%s/%s/%s' % (b['shoulder'], b['elbow'], b['wrist']))
                      + ''.join('%9.2f' % math.degrees(v) for v in q) + '   %.1e' % pe)
-    lines.append('    (joint values in degrees, nearest to the node\'s seed first)')
+    lines.append("    (joint values in degrees, nearest to the node's seed first)")
     return '\n'.join(lines)
 
 

@@ -272,7 +272,7 @@ class IKNode(Node):
 
 
 def _plain(value):
-    """A parameter value as plain Python (arrays from rclpy become lists)."""
+    """Convert a parameter value to plain Python (arrays from rclpy become lists)."""
     if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
         return list(value.tolist() if hasattr(value, 'tolist') else value)
     return value

@@ -3,10 +3,9 @@
 import os
 import tempfile
 
+from ma1400_ik.kinematics import RobotModel
 import numpy as np
 import pytest
-
-from ma1400_ik.kinematics import RobotModel
 
 #: What every returned solution must satisfy (the documented FK tolerance).
 FK_TOL = 1e-10
@@ -25,7 +24,7 @@ def wrap(x):
 
 
 def random_q_within_limits(model, rng, n):
-    """n configurations drawn uniformly inside the joint limits, shape (n, 6)."""
+    """Draw n configurations uniformly inside the joint limits, shape (n, 6)."""
     lo, hi = model.qlim[:, 0], model.qlim[:, 1]
     return lo + (hi - lo) * rng.uniform(size=(n, 6))
 

@@ -4,12 +4,11 @@ import math
 import subprocess
 import sys
 
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.config import DEFAULTS, parameters_from_yaml
 import numpy as np
 import pytest
 import yaml
-
-from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.config import DEFAULTS, parameters_from_yaml
 
 CONFIG = 'config/ma1400.yaml'
 

@@ -2,12 +2,11 @@
 
 import math
 
-import numpy as np
-import pytest
-
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
 from ma1400_ik.kinematics.transforms import make_transform, quat_xyzw_to_matrix
+import numpy as np
+import pytest
 
 
 def test_zero_pose_by_hand(model):

@@ -2,13 +2,12 @@
 
 import math
 
-import numpy as np
-import pytest
-
 from conftest import FK_TOL, Q_TOL, random_q_within_limits
 from ma1400_ik.kinematics import IKResult, RobotModel, STATUSES
 from ma1400_ik.kinematics.config import DEFAULTS
 from ma1400_ik.kinematics.transforms import pose_errors
+import numpy as np
+import pytest
 
 DEG = math.pi / 180.0
 
@@ -158,7 +157,7 @@ def test_every_status_is_documented():
 
 
 def weld_path(model, n=400):
-    """A line then an arc at fixed tool orientation, shape (n, 4, 4)."""
+    """Make a line then an arc at fixed tool orientation, shape (n, 4, 4)."""
     start = model.fk(np.array([0.1, 0.4, 0.1, 0.3, 0.8, 0.2]))
     Ts = np.repeat(start[None], n, axis=0)
     s = np.linspace(0.0, 1.0, n)

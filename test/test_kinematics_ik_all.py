@@ -1,17 +1,18 @@
 """
-Every IK solution: seeded round trips, an independent dense-search completeness check, the
-known traps as pinned poses, joint limits and windings.
+Every IK solution: round trips, completeness, the known traps, limits and windings.
+
+Seeded round trips, an independent dense-search completeness check, the known traps as
+pinned poses, joint limits and windings.
 """
 
 import math
-
-import numpy as np
-import pytest
 
 from conftest import FK_TOL, Q_TOL, random_q_within_limits, wrap
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
 from ma1400_ik.kinematics.transforms import pose_errors
+import numpy as np
+import pytest
 from reference_ik import reference_solutions
 
 DEG = math.pi / 180.0

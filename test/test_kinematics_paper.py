@@ -1,17 +1,16 @@
 """
-The paper's method (method='paper') reproduces what the paper reports, and the default
-method is exact where the paper's is not.
+The paper's method reproduces what the paper reports; the default is exact where it is not.
+
+``method='paper'`` is checked against the paper's sweeps and failure region.
 """
 
 import math
 
+from conftest import FK_TOL
+from ma1400_ik.kinematics import offset_wrist, paper, RobotModel
+from ma1400_ik.kinematics.model import paper_initial_guess
 import numpy as np
 import pytest
-
-from conftest import FK_TOL
-from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics import offset_wrist, paper
-from ma1400_ik.kinematics.model import paper_initial_guess
 
 # The paper's cases 1 and 2 (degrees). OCR lost some minus signs; both readings are tested.
 CASES = {

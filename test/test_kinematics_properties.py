@@ -2,12 +2,11 @@
 
 import math
 
-import numpy as np
-from hypothesis import given, HealthCheck, settings, strategies as st
-
 from conftest import FK_TOL
+from hypothesis import given, HealthCheck, settings, strategies as st
 from ma1400_ik.kinematics import RobotModel, STATUSES
 from ma1400_ik.kinematics.transforms import make_transform, pose_errors, quat_xyzw_to_matrix
+import numpy as np
 
 MODEL = RobotModel.ma1400()
 angle = st.floats(-math.pi, math.pi, allow_nan=False)

@@ -1,12 +1,17 @@
 """
 The node in-process: a private rclpy context, injected parameters, a client node beside it.
+
 One test per SolveIK error code, the streaming topic, seed sources, live parameters.
 """
 
 import math
 
+from conftest import FK_TOL
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
+from ma1400_ik.node import ConfigurationError, IKNode
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
 import pytest
@@ -14,11 +19,6 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-
-from conftest import FK_TOL
-from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
-from ma1400_ik.node import ConfigurationError, IKNode
 
 MODEL = RobotModel.ma1400()
 NAMES = MODEL.joint_names

@@ -1,6 +1,7 @@
 """
-The installed ``ik_node`` executable, started as a user would and talked to over DDS from
-this process (own domain, loopback discovery, temporary ROS_HOME; see conftest).
+The installed ``ik_node`` executable, started as a user would and talked to over DDS.
+
+Own domain, loopback discovery, temporary ROS_HOME (see conftest).
 """
 
 import os
@@ -8,7 +9,11 @@ import signal
 import subprocess
 import time
 
+from conftest import FK_TOL
 from geometry_msgs.msg import PoseStamped
+from ma1400_ik.demo import find_executable, pose_msg
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
 import pytest
@@ -16,11 +21,6 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-
-from conftest import FK_TOL
-from ma1400_ik.demo import find_executable, pose_msg
-from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.transforms import pose_errors
 
 CONFIG = os.path.abspath('config/ma1400.yaml')
 MODEL = RobotModel.ma1400()

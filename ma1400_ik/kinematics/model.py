@@ -93,7 +93,7 @@ class RobotModel:
 
     @classmethod
     def ma1400(cls):
-        """The Yaskawa MA1400 with the built-in defaults (the paper's Table I, in metres)."""
+        """Build the Yaskawa MA1400 with the built-in defaults (the paper's Table I, metres)."""
         return cls.from_parameters(DEFAULTS)
 
     @classmethod
@@ -146,7 +146,7 @@ class RobotModel:
         return _wrap(self.joint_sign * (np.asarray(theta, dtype=float) - self._theta_shift))
 
     def within_limits(self, q):
-        """True per row when every joint of ``q`` (shape (6,) or (N, 6)) is within its limits."""
+        """Tell per row whether every joint of ``q`` ((6,) or (N, 6)) is within its limits."""
         q = np.asarray(q, dtype=float)
         return np.all((q >= self.qlim[:, 0] - LIMIT_SLACK) & (q <= self.qlim[:, 1] + LIMIT_SLACK),
                       axis=-1)
@@ -179,7 +179,7 @@ class RobotModel:
 
     def ik(self, T, seed=None, method='robust', max_step=None):
         """
-        The IK solution nearest ``seed`` (by the largest single-joint move), within limits.
+        Solve for the solution nearest ``seed`` (largest single-joint move), within limits.
 
         :param T: array-like, shape (4, 4), the tool pose (m).
         :param seed: array-like, shape (6,), rad, or None for a cold start (nearest to
@@ -325,8 +325,8 @@ class RobotModel:
         theta_s = [sign[j] * seed[j] + shift[j] for j in range(6)]
         shoulder, elbow = self._arm_branch(theta_s)
         P = offset_wrist.pose_floats(self._flange_pose(T), g)
-        t6, f, iterations, slope = offset_wrist.local_solve(g, P, theta_s[5], shoulder,
-                                                             elbow)
+        t6, f, iterations, slope = offset_wrist.local_solve(
+            g, P, theta_s[5], shoulder, elbow)
         if not abs(f) <= 1e-13:
             return None, False
         f, theta, K = offset_wrist.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
@@ -376,7 +376,7 @@ class RobotModel:
     @staticmethod
     def _locally_unique(g, P, t6, shoulder, elbow, K, step, slope):
         """
-        Checks that no other solution lies within ``step`` (rad, every joint) of the seed.
+        Check that no other solution lies within ``step`` (rad, every joint) of the seed.
 
         Such a solution would be within 2 step of this one in every joint, so its theta6 lies
         in the window ``|t6' - t6| < w = 2 step``, over which C moves by at most a5 w:
@@ -423,7 +423,7 @@ class RobotModel:
         return result
 
     def _ik_paper(self, T, seed_q):
-        """The paper's Steps 1-6 on the seed's branch (or the home-nearest a5 = 0 guess)."""
+        """Run the paper's Steps 1-6 on the seed's branch (or the home-nearest a5 = 0 guess)."""
         g = self.geometry
         T_f = self._flange_pose(T)
         if seed_q is not None:
@@ -434,7 +434,7 @@ class RobotModel:
         else:
             guess_theta, guess_branch = spherical_guesses(g, T_f)
             if guess_theta.shape[0] == 0:
-                return IKResult.failure('not_converged', 'The paper\'s a5 = 0 initial guess '
+                return IKResult.failure('not_converged', "The paper's a5 = 0 initial guess "
                                         'does not exist for this pose (its wrist centre is out '
                                         'of reach); give a seed or use method="robust".')
             Qg = self.theta_to_q(guess_theta)
@@ -462,7 +462,7 @@ class RobotModel:
 
 def spherical_guesses(geom, T_base_flange):
     """
-    The a5 = 0 closed-form solutions of a flange pose: the paper's initial guesses.
+    Solve a flange pose in closed form with a5 = 0: the paper's initial guesses.
 
     :return: (theta, branch) as ``offset_wrist.solve_all``.
     """
@@ -471,7 +471,7 @@ def spherical_guesses(geom, T_base_flange):
 
 
 def _geometry_of(dh):
-    """The solver's lengths, or ValueError naming the first entry outside the family."""
+    """Return the solver's lengths, or raise ValueError naming an entry outside the family."""
     for i, want in enumerate(_ALPHA_DEG):
         got = math.degrees(dh.alpha[i])
         if abs(got - want) > 1e-9:
@@ -534,7 +534,7 @@ def _transform(name, T):
 
 def paper_initial_guess(model, T, like_q):
     """
-    The paper's Step 1 guess: the a5 = 0 closed-form solution on the branch of ``like_q``.
+    Make the paper's Step 1 guess: the a5 = 0 solution on the branch of ``like_q``.
 
     :param T: ndarray (4, 4), tool pose (m). :param like_q: ndarray (6,), rad, whose
         shoulder, elbow and wrist branch the guess must share.

@@ -78,7 +78,7 @@ class Geometry:
 
     @property
     def spherical(self):
-        """True when a5 = 0: the wrist is spherical and the closed form applies."""
+        """Tell whether a5 = 0: then the wrist is spherical and the closed form applies."""
         return self.a5 == 0.0
 
 
@@ -411,8 +411,9 @@ def _scan_interval(geom, pose, a, b, n=256):
     # of it; search them with the elbow angle as the variable.
     for row in (0, 2):
         for i in np.flatnonzero(ok[row, :-1] != ok[row, 1:]):
-            for theta, e in _scan_reach_boundary(geom, pose, t[i], t[i + 1], bool(ok[row, i]),
-                                                  _SHOULDERS[row, 0], t[1] - t[0]):
+            found = _scan_reach_boundary(geom, pose, t[i], t[i + 1], bool(ok[row, i]),
+                                         _SHOULDERS[row, 0], t[1] - t[0])
+            for theta, e in found:
                 thetas.append(theta)
                 branches.append([_SHOULDERS[row, 0], e])
     return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
@@ -420,8 +421,9 @@ def _scan_interval(geom, pose, a, b, n=256):
 
 def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
     """
-    Close many brackets [lo, hi] of f_b at once (f_b(lo) = flo) by the Illinois method:
-    regula falsi that halves a stale end's value, so it never stalls; bisection where the
+    Close many brackets [lo, hi] of f_b at once (f_b(lo) = flo) by the Illinois method.
+
+    Regula falsi that halves a stale end's value, so it never stalls; bisection where the
     secant point leaves the bracket.
 
     :return: (t, shoulder, elbow).
@@ -505,7 +507,7 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
 
 
 def _trig_eval(a_k, b_k, t, derivatives=0):
-    """g and its first ``derivatives`` derivatives at t, for g = sum a_k cos kt + b_k sin kt."""
+    """Evaluate g = sum a_k cos kt + b_k sin kt and its first ``derivatives`` derivatives."""
     angle = np.multiply.outer(t, _K)
     cs, sn = np.cos(angle), np.sin(angle)
     out = [cs @ a_k + sn @ b_k]
@@ -576,7 +578,7 @@ def _assign_and_polish(geom, pose, t):
 
 
 def _solve_spherical(geom, pose):
-    """Closed form for a5 = 0: the wrist centre fixes the arm; two wrist flips per arm."""
+    """Solve a5 = 0 in closed form: the wrist centre fixes the arm; two flips per arm."""
     u, v, w, c0 = pose
     thetas, branches = [], []
     for s, e in BRANCHES:
@@ -616,7 +618,7 @@ def _solve_spherical(geom, pose):
 # --------------------------------------------------------------------------------------------
 
 def pose_floats(T_base_flange, geom):
-    """The 12 floats (u, v, w, c0) of a flange pose, for the scalar functions."""
+    """Return the 12 floats (u, v, w, c0) of a flange pose, for the scalar functions."""
     m = T_base_flange.tolist()
     wx, wy, wz = m[0][2], m[1][2], m[2][2]
     return (m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], wx, wy, wz,

@@ -1,6 +1,7 @@
 """
-The paper's method, implemented faithfully (Wu, Kung, Lee, Chen, IEEE 2015; see
-``paper_notes.md``): IK as the root of ``Error(t6g) = Inv_g(t6g) - t6g``, in degrees.
+The paper's method, implemented faithfully (Wu, Kung, Lee, Chen, IEEE 2015).
+
+See ``paper_notes.md``: IK as the root of ``Error(t6g) = Inv_g(t6g) - t6g``, in degrees.
 
 For a guess t6g, eqs. (4)-(9) give the point C and theta1..3 for a chosen arm branch, eqs.
 (11)-(13) give theta4..6 for a chosen wrist sign, and ``Inv_g(t6g)`` is the theta6 they
@@ -62,7 +63,7 @@ def inverse_given_t6(geom, P, t6g_deg, shoulder, elbow, wrist):
 
 def error_deg(geom, P, t6g_deg, shoulder, elbow, wrist):
     """
-    The paper's ``Error(t6g)`` (deg), limited to (-180, 180]; NaN where undefined.
+    Evaluate the paper's ``Error(t6g)`` (deg), limited to (-180, 180]; NaN if undefined.
 
     :return: (error_deg, theta) as :func:`inverse_given_t6`.
     """
@@ -75,7 +76,7 @@ def error_deg(geom, P, t6g_deg, shoulder, elbow, wrist):
 def solve(geom, P, guess_deg, shoulder, elbow, wrist, tol_deg=PAPER_TOLERANCE_DEG,
           max_iterations=100):
     """
-    Steps 1-6 of the paper from the initial guess ``guess_deg`` (Step 1).
+    Run Steps 1-6 of the paper from the initial guess ``guess_deg`` (Step 1).
 
     :return: (theta, iterations, error_deg): DH angles (rad) of the last point and the
         number of secant steps (Step 3 evaluations); theta is None when the search failed
@@ -122,7 +123,7 @@ def _limit_180(x_deg):
 
 
 def _into_domain(t_deg):
-    """The paper's extended guess domain (-540, 540]: shift by 360 deg to stay inside."""
+    """Keep a guess in the paper's extended domain (-540, 540] by shifting 360 deg."""
     while t_deg > 540.0:
         t_deg -= 360.0
     while t_deg <= -540.0:

@@ -40,5 +40,5 @@ class IKResult:
 
     @classmethod
     def failure(cls, status, message, iterations=0):
-        """A result without a solution."""
+        """Make a result without a solution."""
         return cls(False, None, status, iterations, message=message)

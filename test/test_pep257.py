@@ -1,0 +1,11 @@
+"""The docstring contract: ament's pep257 settings."""
+
+from ament_pep257.main import main
+import pytest
+
+
+@pytest.mark.linter
+@pytest.mark.pep257
+def test_pep257():
+    rc = main(argv=['ma1400_ik', 'test', 'setup.py'])
+    assert rc == 0, 'Found code style errors / warnings'
