@@ -14,7 +14,8 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
     install_requires=['setuptools', 'numpy', 'PyYAML'],
-    extras_require={'test': ['pytest', 'hypothesis']},
+    extras_require={'test': ['pytest', 'hypothesis'], 'plots': ['matplotlib'],
+                    'bench': ['roboticstoolbox-python', 'ssik']},
     zip_safe=True,
     maintainer='ma1400_ik developers',
     maintainer_email='ma1400_ik@example.com',
@@ -24,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ik_node = ma1400_ik.node:main',
+            'ma1400-ik = ma1400_ik.cli:main',
             'ma1400-ik-demo = ma1400_ik.demo:main',
             'ma1400-ik-bench = ma1400_ik.bench:main',
         ],
