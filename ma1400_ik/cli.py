@@ -65,9 +65,17 @@ def numbers(values, count, what):
 
 
 def build_parser():
-    parser = _Parser(prog='ma1400-ik', description='MA1400 kinematics without ROS.')
-    parser.add_argument('--config', default=None, help='parameter file (default: installed)')
+    common = _Parser(add_help=False)
+    common.add_argument('--config', default=argparse.SUPPRESS,
+                        help='parameter file (default: the installed config/ma1400.yaml)')
+    parser = _Parser(prog='ma1400-ik', description='MA1400 kinematics without ROS.',
+                     parents=[common])
     sub = parser.add_subparsers(dest='command', parser_class=_Parser)
+    add = sub.add_parser
+
+    def add_parser(name, **kwargs):
+        return add(name, parents=[common], **kwargs)
+    sub.add_parser = add_parser
     fk = sub.add_parser('fk', help='tool pose of joint values')
     fk.add_argument('joints', nargs='*')
     fk.add_argument('--deg', action='store_true', help='joint values in degrees')
@@ -193,7 +201,7 @@ def main(argv=None):
             from . import bench
             bench.main([])
             return 0
-        model = load_model(args.config)
+        model = load_model(getattr(args, 'config', None))
         if args.command == 'fk':
             return cmd_fk(model, args)
         if args.command == 'solve':

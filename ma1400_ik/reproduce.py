@@ -117,13 +117,44 @@ def branch_roots(model, case, theta5_deg):
     return np.sort(t6)
 
 
+def curves_claim(model):
+    """
+    Summarise Figures 2-11 in numbers: slope of Error at its root and its 360-degree jumps.
+
+    :return: one row as :func:`claims` makes them.
+    """
+    t = np.arange(-180.0, 180.0, 0.05)
+    slopes, jumps, smooth = {}, {}, 0.0
+    for case in CASES_DEG:
+        e, f = error_curve(model, case, t)
+        defined = np.isfinite(e)            # Error is undefined where sin(theta5) = 0
+        de = np.abs(np.diff(e[defined]))
+        tm = t[defined][1:]
+        jumps[case] = int(np.sum(de > 300.0))                    # the 360-degree wraps
+        near = de[(np.abs(tm - CASES_DEG[case][5]) <= 1.0) & (de < 300.0)]
+        slopes[case] = float(np.max(near))
+        smooth = max(smooth, float(np.max(np.abs(np.diff(f)))))
+    return ('Error(t6g) curves of cases 1-10 (Figures 2-11)',
+            'nearly straight for theta5 far from 0; a steep drop near the root for theta5 '
+            'small, vertical at theta5 = 0; 360-degree jumps from atan2',
+            'largest change of Error between guesses 0.05 deg apart within 1 deg of the '
+            'root: %s (cases 1-4), %s (cases 5-8), %s (cases 9-10) deg; 360-degree jumps '
+            'per curve: %s' % (
+                ', '.join('%.2g' % slopes[c] for c in (1, 2, 3, 4)),
+                ', '.join('%.2g' % slopes[c] for c in (5, 6, 7, 8)),
+                ', '.join('%.2g' % slopes[c] for c in (9, 10)),
+                ', '.join('%d' % jumps[c] for c in sorted(jumps))),
+            'residual asin f_b is smooth: largest change between samples 0.05 deg apart '
+            '%.3f deg, no jumps' % smooth)
+
+
 def claims(model, progress=None):
     """
     Recompute the rows of docs/reproduction.md: the paper's words and our numbers.
 
     :return: list of (claim, paper, ours_paper_method, ours_default) strings.
     """
-    rows = []
+    rows = [curves_claim(model)]
     worst_it, worst_err, missing, worst_default = 0, 0.0, 0, 0.0
     for case in (1, 2):
         for joint in ('theta1', 'theta4', 'theta6'):
