@@ -6,6 +6,7 @@
 #   ./run.sh demo    set up, then stream a weld seam through the running node and report
 #   ./run.sh test    set up, then run the whole test suite (what CI runs)
 #   ./run.sh bench   set up, then print the solver and node benchmarks
+#   ./run.sh stress  set up, then the long reliability runs (fuzz, flood, 10-minute soak)
 #   ./run.sh setup   set up only
 set -eo pipefail
 cd "$(dirname "$0")"
@@ -44,6 +45,19 @@ case "${1:-}" in
     setup) setup ;;
     demo) setup; shift; exec python -m ma1400_ik.demo "$@" ;;
     test) setup; shift; exec python -m pytest -q test "$@" ;;
-    bench) setup; shift; python -m ma1400_ik.bench "$@"; exec python -m ma1400_ik.bench_node ;;
-    *) echo "usage: ./run.sh demo | test | bench | setup" >&2; exit 2 ;;
+    bench)
+        setup
+        if [ "$(cat .venv/.bench.sha 2>/dev/null)" != "$(sha256sum < requirements-bench.txt)" ]; then
+            .venv/bin/pip install -q --disable-pip-version-check -r requirements-bench.txt \
+                && sha256sum < requirements-bench.txt > .venv/.bench.sha \
+                || echo "[bench] peers not installed: comparing without them"
+        fi
+        python -m ma1400_ik.bench
+        exec python -m ma1400_ik.bench_node ;;
+    stress)
+        setup
+        python -m ma1400_ik.stress fuzz --count 10000
+        python -m ma1400_ik.stress flood --rate 2000 --seconds 30
+        exec python -m ma1400_ik.stress soak --seconds 600 ;;
+    *) echo "usage: ./run.sh demo | test | bench | stress | setup" >&2; exit 2 ;;
 esac

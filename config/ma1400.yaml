@@ -32,4 +32,4 @@ ma1400_ik:
       tolerance: 1.0e-10    # FK acceptance of every solution, m and rad
     max_joint_step: 0.5     # rad; refuse larger moves from the seed (0.0 = no limit)
     seed_source: last_solution   # last_solution | joint_states
-    qos_depth: 10
+    qos_depth: 50            # reliable keep-last queue of the topics (newest wins on overload)

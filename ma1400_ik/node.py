@@ -14,6 +14,7 @@ Interfaces (relative to the node's namespace):
 import collections
 import math
 import os
+import signal
 import sys
 import time
 
@@ -303,6 +304,10 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # A second Ctrl-C (or SIGTERM) while shutting down must not turn a clean exit into a
+        # traceback: the node is already on its way out.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

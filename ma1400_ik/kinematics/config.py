@@ -37,7 +37,7 @@ DEFAULTS = {
     'solver.tolerance': 1e-10,
     'max_joint_step': 0.5,
     'seed_source': 'last_solution',
-    'qos_depth': 10,
+    'qos_depth': 50,
 }
 
 #: Length of each array parameter.

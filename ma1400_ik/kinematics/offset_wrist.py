@@ -527,6 +527,11 @@ def solve_all(geom, T_base_flange):
         signs). May contain duplicates and near-solutions; the caller verifies and dedupes.
     """
     pose = pose_vectors(T_base_flange, geom)
+    # C lies within a5 of c0, and the arm reaches at most a2 + L from a shoulder point that
+    # is a1 from (0, 0, d1): anything further is out of reach (and would only overflow).
+    c0 = pose[3]
+    if math.hypot(c0[0], c0[1], c0[2] - geom.d1) > geom.a1 + geom.a2 + geom.L + geom.a5 + 1e-9:
+        return np.zeros((0, 6)), np.zeros((0, 2))
     if geom.spherical:
         return _solve_spherical(geom, pose)
     t, flat = _candidate_t6(geom, pose)
