@@ -303,6 +303,11 @@ def main(args=None):
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A signal that lands while rclpy is tearing the wait set down can surface as an
+        # RCL error from inside spin(); after a shutdown request that is a clean exit.
+        if rclpy.ok():
+            raise
     finally:
         # A second Ctrl-C (or SIGTERM) while shutting down must not turn a clean exit into a
         # traceback: the node is already on its way out.

@@ -61,9 +61,9 @@ def test_signal_mid_stream_is_a_clean_exit_without_leftover_shared_memory(sig):
     before = _shm()
     node = NodeUnderTest()
     s = Streamer(node, MODEL)
+    s.publish_next()
     s.run(250.0, 1.0)
-    node.proc.send_signal(sig)                 # while the stream's last answers fly
-    code, err = node.stop(sig)
+    code, err = node.stop(sig)                 # right after the stream, answers in flight
     assert code == 0, err
     time.sleep(0.5)
     assert _shm() - before == set()
