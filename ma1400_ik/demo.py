@@ -101,7 +101,7 @@ def stream(model, Ts, rate):
 
     rclpy.init()
     client = Node('ma1400_ik_demo_client')
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
     sent, answers = {}, {}
 
@@ -115,8 +115,11 @@ def stream(model, Ts, rate):
     try:
         if not srv.wait_for_service(timeout_sec=20.0):
             return 'the node did not come up within 20 s'
+        # Both directions matched before streaming, or the first answers can be lost.
         deadline = time.monotonic() + 10.0
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        while (pub.get_subscription_count() == 0
+               or client.count_publishers('/ma1400_ik/joint_solution') == 0) \
+                and time.monotonic() < deadline:
             rclpy.spin_once(client, timeout_sec=0.05)
         messages = [pose_msg(PoseStamped, T) for T in Ts]
         period = 1.0 / rate

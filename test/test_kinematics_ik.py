@@ -201,3 +201,15 @@ def test_ik_path_never_jumps_branch_silently(model):
 def test_results_carry_branch_flags(model):
     r = model.ik(model.fk(np.array([0.2, 0.3, 0.1, 0.4, 0.5, 0.6])))
     assert r.branch == {'shoulder': 'front', 'elbow': 'up', 'wrist': 'noflip'}
+
+
+@pytest.mark.parametrize('x', [1e300, -1e308, 1e30, 50.0])
+def test_huge_coordinates_are_unreachable_without_overflow(model, x):
+    # Regression: these overflowed inside the solver (RuntimeWarnings) before the reach bound.
+    import warnings
+    T = np.eye(4)
+    T[0, 3], T[2, 3] = x, x
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        assert model.ik(T).status == 'unreachable'
+        assert model.ik_all(T).shape == (0, 6)
