@@ -298,31 +298,73 @@ class Streamer:
 
 
 def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0):
-    """Targets at ``rate`` Hz, service calls and live parameter changes in between."""
-    from ma1400_ik_interfaces.srv import SolveIK
+    """
+    Flood the node with targets at ``rate`` Hz and live parameter changes.
+
+    Meanwhile a second client process calls the service every ``service_period`` s, so the
+    stream's own client, busy with 2 kHz of traffic, does not slow down the calls it measures.
+    """
+    import json
     s = Streamer(node, model)
-    service_times, unanswered, changes = [], [0], [0]
-    request = SolveIK.Request(target=s.msgs[0])
+    caller = subprocess.Popen([sys.executable, '-m', 'ma1400_ik.stress', 'caller',
+                               '--seconds', str(seconds + 1.0),
+                               '--period', str(service_period)],
+                              stdout=subprocess.PIPE, text=True)
+    time.sleep(1.0)                        # the caller's discovery, before the flood starts
+    changes = [0]
     t_params = [time.perf_counter()]
     values = [{'solver.tolerance': 1e-10}, {'max_joint_step': 0.6}, {'max_joint_step': 0.5},
               {'tool.xyz': [0.0, 0.0, 0.0]}, {'solver.tolerance': 2e-10}]
 
     def between():
-        response, dt = node.call(request)
-        if response is None:
-            unanswered[0] += 1
-        else:
-            service_times.append(dt * 1e3)
         if time.perf_counter() - t_params[0] > parameter_period:
             node.set_parameters(values[changes[0] % len(values)])
             changes[0] += 1
             t_params[0] = time.perf_counter()
 
-    s.run(rate, seconds, every=(service_period, between))
+    s.run(rate, seconds, every=(0.01, between))
+    out_caller, _ = caller.communicate(timeout=60)
+    calls = json.loads(out_caller.strip().splitlines()[-1])
     out = s.check()
-    out.update(service_ms=np.array(service_times), unanswered=unanswered[0],
+    out.update(service_ms=np.array(calls['ms']), unanswered=calls['unanswered'],
                parameter_changes=changes[0])
     return out
+
+
+def caller_main(seconds, period):
+    """Call solve_ik every ``period`` s for ``seconds``; print the latencies as JSON."""
+    import json
+    from geometry_msgs.msg import PoseStamped
+    from ma1400_ik_interfaces.srv import SolveIK
+    model = RobotModel.from_yaml(CONFIG)
+    node = NodeUnderTest.__new__(NodeUnderTest)
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    node.context = rclpy.context.Context()
+    rclpy.init(context=node.context)
+    node.client = rclpy.create_node('stress_caller', context=node.context)
+    node.executor = SingleThreadedExecutor(context=node.context)
+    node.executor.add_node(node.client)
+    node.srv = node.client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+    node.srv.wait_for_service(timeout_sec=20.0)
+    q = np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5])
+    request = SolveIK.Request(target=pose_msg(PoseStamped, model.fk(q)))
+    times, unanswered = [], 0
+    end = time.perf_counter() + seconds
+    t_next = time.perf_counter()
+    while time.perf_counter() < end:
+        response, dt = node.call(request)
+        if response is None:
+            unanswered += 1
+        else:
+            times.append(dt * 1e3)
+        t_next += period
+        while time.perf_counter() < t_next:
+            node.executor.spin_once(timeout_sec=max(0.0, t_next - time.perf_counter()))
+    print(json.dumps({'ms': times, 'unanswered': unanswered}))
+    node.executor.shutdown()
+    node.client.destroy_node()
+    rclpy.try_shutdown(context=node.context)
 
 
 def soak(node, model, seconds, rate=250.0, service_rate=10.0, report=None):
@@ -361,13 +403,17 @@ def soak(node, model, seconds, rate=250.0, service_rate=10.0, report=None):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description='ma1400_ik reliability runs')
-    parser.add_argument('run', choices=('fuzz', 'flood', 'soak'))
+    parser.add_argument('run', choices=('fuzz', 'flood', 'soak', 'caller'))
+    parser.add_argument('--period', type=float, default=0.05, help=argparse.SUPPRESS)
     parser.add_argument('--count', type=int, default=10000, help='fuzz requests')
     parser.add_argument('--seconds', type=float, default=None)
     parser.add_argument('--rate', type=float, default=None)
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 100)))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if args.run == 'caller':
+        caller_main(args.seconds or 10.0, args.period)
+        return 0
     model = RobotModel.from_yaml(CONFIG)
     node = NodeUnderTest()
     try:
