@@ -110,15 +110,15 @@ def stream(model, Ts, rate):
         if key in sent:
             answers[sent[key][0]] = (time.perf_counter() - sent[key][1], np.array(msg.position))
 
-    client.create_subscription(JointState, '/ma1400_ik/joint_solution', on_solution, qos)
+    sub = client.create_subscription(JointState, '/ma1400_ik/joint_solution', on_solution,
+                                     qos)
     srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
     try:
         if not srv.wait_for_service(timeout_sec=20.0):
             return 'the node did not come up within 20 s'
         # Both directions matched before streaming, or the first answers can be lost.
         deadline = time.monotonic() + 10.0
-        while (pub.get_subscription_count() == 0
-               or client.count_publishers('/ma1400_ik/joint_solution') == 0) \
+        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
                 and time.monotonic() < deadline:
             rclpy.spin_once(client, timeout_sec=0.05)
         messages = [pose_msg(PoseStamped, T) for T in Ts]

@@ -241,11 +241,12 @@ class Streamer:
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.node, self.model = node, model
         self.sent, self.got = {}, {}
-        node.client.create_subscription(JointState, '/ma1400_ik/joint_solution',
-                                        self._on_solution, qos)
+        sub = node.client.create_subscription(JointState, '/ma1400_ik/joint_solution',
+                                              self._on_solution, qos)
         self.pub = node.client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
         end = time.monotonic() + 10.0
-        while self.pub.get_subscription_count() == 0 and time.monotonic() < end:
+        while (self.pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
+                and time.monotonic() < end:
             node.executor.spin_once(timeout_sec=0.05)
         self.index = 0
 

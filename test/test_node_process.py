@@ -82,11 +82,13 @@ def test_service_and_stream_over_dds_then_sigint(client):
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         got = []
-        client.create_subscription(JointState, '/ma1400_ik/joint_solution', got.append, qos)
+        sub = client.create_subscription(JointState, '/ma1400_ik/joint_solution', got.append,
+                                         qos)
         pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
         end = time.monotonic() + 10.0
-        while (pub.get_subscription_count() == 0 or len(client.get_publishers_info_by_topic(
-                '/ma1400_ik/joint_solution')) == 0) and time.monotonic() < end:
+        # Matched both ways (not just discovered), or the first answer can be lost.
+        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
+                and time.monotonic() < end:
             spin_once(client, 0.05)
         Ts = []
         for k in range(100):
