@@ -152,7 +152,7 @@ class IKNode(Node):
         try:
             checked = validate_parameters(candidate)
             model = RobotModel.from_parameters(checked)
-        except ValueError as e:
+        except Exception as e:          # refuse, never raise out of the callback
             return SetParametersResult(successful=False, reason=str(e))
         self._params, self._model = checked, model
         return SetParametersResult(successful=True)
@@ -205,7 +205,10 @@ class IKNode(Node):
                                       throttle_duration_sec=1.0)
 
     def _on_joint_states(self, msg):
-        q, problem = q_from_joint_state(msg, self._names)
+        try:
+            q, problem = q_from_joint_state(msg, self._names)
+        except Exception as e:          # the node must outlive any message
+            q, problem = None, 'internal error: %r' % (e,)
         if problem is None:
             self._robot_state = q
         else:

@@ -36,16 +36,18 @@ FK_TOL = 1e-10
 class NodeUnderTest:
     """The installed ik_node in its own process, and a client node in this one."""
 
-    def __init__(self, config=CONFIG):
+    def __init__(self, config=CONFIG, start_node=True, client_name='stress_client'):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from ma1400_ik_interfaces.srv import SolveIK
-        self.proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file',
-                                      config], stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True)
+        self.proc = None
+        if start_node:
+            self.proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file',
+                                          config], stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.PIPE, text=True)
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
-        self.client = rclpy.create_node('stress_client', context=self.context)
+        self.client = rclpy.create_node(client_name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.client)
         self.srv = self.client.create_client(SolveIK, '/ma1400_ik/solve_ik')
@@ -62,7 +64,7 @@ class NodeUnderTest:
         return (future.result() if future.done() else None), time.perf_counter() - t
 
     def alive(self):
-        return self.proc.poll() is None
+        return self.proc is not None and self.proc.poll() is None
 
     def rss_mb(self):
         """Resident memory of the node process (MB), from /proc."""
@@ -93,6 +95,8 @@ class NodeUnderTest:
         self.executor.shutdown()
         self.client.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        if self.proc is None:
+            return 0, ''
         if self.alive():
             self.proc.send_signal(sig)
         try:
@@ -338,16 +342,7 @@ def caller_main(seconds, period):
     from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
     model = RobotModel.from_yaml(CONFIG)
-    node = NodeUnderTest.__new__(NodeUnderTest)
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    node.context = rclpy.context.Context()
-    rclpy.init(context=node.context)
-    node.client = rclpy.create_node('stress_caller', context=node.context)
-    node.executor = SingleThreadedExecutor(context=node.context)
-    node.executor.add_node(node.client)
-    node.srv = node.client.create_client(SolveIK, '/ma1400_ik/solve_ik')
-    node.srv.wait_for_service(timeout_sec=20.0)
+    node = NodeUnderTest(start_node=False, client_name='stress_caller')
     q = np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5])
     request = SolveIK.Request(target=pose_msg(PoseStamped, model.fk(q)))
     times, unanswered = [], 0
@@ -363,9 +358,7 @@ def caller_main(seconds, period):
         while time.perf_counter() < t_next:
             node.executor.spin_once(timeout_sec=max(0.0, t_next - time.perf_counter()))
     print(json.dumps({'ms': times, 'unanswered': unanswered}))
-    node.executor.shutdown()
-    node.client.destroy_node()
-    rclpy.try_shutdown(context=node.context)
+    node.stop()
 
 
 def soak(node, model, seconds, rate=250.0, service_rate=10.0, report=None):
