@@ -42,6 +42,7 @@ ERROR_CODES = {
     'joint_limits': SolveIK.Response.JOINT_LIMITS,
     'no_continuous': SolveIK.Response.NO_CONTINUOUS,
     'invalid_pose': SolveIK.Response.INVALID_POSE,
+    'invalid_seed': SolveIK.Response.INVALID_SEED,
     'not_converged': SolveIK.Response.NO_SOLUTION,
 }
 CODE_NAMES = {SolveIK.Response.SUCCESS: 'success', SolveIK.Response.NO_SOLUTION: 'no_solution',

@@ -349,6 +349,9 @@ def caller_main(seconds, period):
     end = time.perf_counter() + seconds
     t_next = time.perf_counter()
     while time.perf_counter() < end:
+        now = time.time()
+        request.target.header.stamp.sec = int(now)
+        request.target.header.stamp.nanosec = int((now % 1) * 1e9)
         response, dt = node.call(request)
         if response is None:
             unanswered += 1

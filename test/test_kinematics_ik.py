@@ -1,6 +1,7 @@
 """ik() and ik_path(): nearest-solution selection, warm and cold starts, statuses, bad input."""
 
 import math
+import os
 
 from conftest import FK_TOL, Q_TOL, random_q_within_limits
 from ma1400_ik.kinematics import IKResult, RobotModel, STATUSES
@@ -140,9 +141,20 @@ def test_wrong_shapes_are_value_errors_naming_the_shape(model, call):
         call(model)
 
 
+@pytest.mark.parametrize('poison', [np.nan, np.inf, -np.inf])
+def test_non_finite_seed_is_a_status_not_an_exception(model, poison):
+    T = model.fk(np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5]))
+    seed = np.zeros(6)
+    seed[3] = poison
+    r = model.ik(T, seed=seed)
+    assert r.status == 'invalid_seed' and not r.success and 'finite' in r.message
+    assert model.ik(T, seed=seed, method='paper').status == 'invalid_seed'
+    assert model.ik_all(T, seed=seed).shape == (0, 6)
+    Q, ok = model.ik_path(T[None].repeat(3, axis=0), seed)
+    assert not ok.any() and np.isnan(Q).all()
+
+
 def test_bad_arguments_are_value_errors(model):
-    with pytest.raises(ValueError, match='finite'):
-        model.ik(np.eye(4), seed=[np.nan] * 6)
     with pytest.raises(ValueError, match='method'):
         model.ik(np.eye(4), method='newton')
     with pytest.raises(ValueError, match='max_step'):
@@ -150,8 +162,8 @@ def test_bad_arguments_are_value_errors(model):
 
 
 def test_every_status_is_documented():
-    assert set(STATUSES) == {'success', 'unreachable', 'joint_limits', 'no_continuous',
-                             'invalid_pose', 'not_converged'}
+    readme = open(os.path.join(os.path.dirname(__file__), '..', 'README.md')).read()
+    assert [s for s in STATUSES if '`%s`' % s not in readme] == []
     with pytest.raises(ValueError):
         IKResult(False, None, 'oops')
 

@@ -57,3 +57,21 @@ def test_garbage_matrices_are_reported_not_raised(values):
         assert pe <= FK_TOL and oe <= FK_TOL
     Q, ok = MODEL.ik_path(T[None], np.zeros(6))
     assert ok[0] == r.success or not ok[0]
+
+
+@SETTINGS
+@given(st.lists(anything, min_size=16, max_size=16), st.lists(anything, min_size=6, max_size=6))
+def test_garbage_seeds_are_reported_not_raised(values, seed):
+    T = MODEL.fk(np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5]))
+    for target in (T, np.array(values).reshape(4, 4)):
+        r = MODEL.ik(target, seed=np.array(seed))
+        assert r.status in STATUSES and r.message
+        if r.success:
+            pe, oe = pose_errors(MODEL.fk(r.q), target)
+            assert pe <= FK_TOL and oe <= FK_TOL and np.all(np.isfinite(seed))
+        S = MODEL.ik_all(target, seed=np.array(seed))
+        if len(S):
+            pe, oe = pose_errors(MODEL.fk(S), target)
+            assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
+        Q, ok = MODEL.ik_path(target[None], np.array(seed))
+        assert ok[0] == r.success or not ok[0]

@@ -302,3 +302,10 @@ def test_diagnostics_report_solves_and_times(harness):
     assert harness.spin_until(lambda: len(harness.diagnostics) > 0, timeout=3.0)
     keys = {kv.key: kv.value for kv in harness.diagnostics[-1].status[0].values}
     assert int(keys['solves']) >= 1 and 'solve_time_p50_us' in keys
+
+
+def test_every_core_status_has_an_error_code():
+    from ma1400_ik.kinematics import STATUSES
+    from ma1400_ik.node import ERROR_CODES
+    assert sorted(ERROR_CODES) == sorted(STATUSES)
+    assert ERROR_CODES['invalid_seed'] == R.INVALID_SEED

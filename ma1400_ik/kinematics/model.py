@@ -162,12 +162,13 @@ class RobotModel:
         :param within_limits: keep only solutions within the joint limits and add every
             2 pi winding that fits them; False returns each solution once, wrapped to
             (-pi, pi].
-        :return: ndarray, shape (k, 6), rad; k = 0 when unreachable or the pose is invalid.
-            Each row is FK-verified to ``tolerance`` (m and rad).
+        :return: ndarray, shape (k, 6), rad; k = 0 when unreachable, when the pose is invalid
+            and when the seed is not finite (nothing is ordered from a NaN seed). Each row is
+            FK-verified to ``tolerance`` (m and rad).
         """
         T = _pose('T', T)
         ref = self.home if seed is None else _seed(seed)
-        if rigid_problem(T) is not None:
+        if rigid_problem(T) is not None or _not_finite(ref):
             return np.zeros((0, 6))
         Q = self._verified_solutions(T)[0]
         if within_limits:
@@ -200,6 +201,9 @@ class RobotModel:
         problem = rigid_problem(T)
         if problem is not None:
             return IKResult.failure('invalid_pose', 'Invalid target pose: %s.' % problem)
+        if seed_q is not None and _not_finite(seed_q):
+            return IKResult.failure('invalid_seed', 'The seed must be finite (rad), got %s.'
+                                    % seed_q.tolist())
         if method == 'paper':
             return self._ik_paper(T, seed_q)
         ref = self.home if seed_q is None else seed_q
@@ -237,7 +241,8 @@ class RobotModel:
             further than this from the previous one fails (the chain never jumps branch
             silently).
         :return: (Q, ok): ndarray (N, 6) of joint values (rad; NaN where not ok) and bool
-            ndarray (N,). After a failure the chain continues from the last good solution.
+            ndarray (N,). After a failure the chain continues from the last good solution; a
+            seed that is not finite solves nothing (every ``ok`` is False).
         """
         Ts = np.asarray(Ts, dtype=float)
         if Ts.ndim != 3 or Ts.shape[1:] != (4, 4):
@@ -245,7 +250,7 @@ class RobotModel:
         prev = _seed(seed)
         Q = np.full((Ts.shape[0], 6), np.nan)
         ok = np.zeros(Ts.shape[0], dtype=bool)
-        for i in range(Ts.shape[0]):
+        for i in range(0 if _not_finite(prev) else Ts.shape[0]):
             r = self.ik(Ts[i], prev, max_step=max_step)
             if r.success:
                 Q[i], ok[i], prev = r.q, True, r.q
@@ -507,12 +512,16 @@ def _vector(name, value):
 
 
 def _seed(seed):
+    """A seed as a float array of shape (6,); its values are checked by the caller."""
     s = np.asarray(seed, dtype=float)
     if s.shape != (6,):
         raise ValueError('seed must have shape (6,), got %s' % (s.shape,))
-    if not np.all(np.isfinite(s)):
-        raise ValueError('seed must be finite, got %s' % (s.tolist(),))
     return s
+
+
+def _not_finite(q):
+    """Tell whether a (6,) array holds a NaN or an infinity (plain Python: runs per solve)."""
+    return not all(math.isfinite(v) for v in q.tolist())
 
 
 def _pose(name, T):

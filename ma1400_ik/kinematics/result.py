@@ -7,7 +7,7 @@ import numpy as np
 
 #: Every value ``IKResult.status`` can take.
 STATUSES = ('success', 'unreachable', 'joint_limits', 'no_continuous', 'invalid_pose',
-            'not_converged')
+            'invalid_seed', 'not_converged')
 
 
 @dataclass
