@@ -512,7 +512,7 @@ def _vector(name, value):
 
 
 def _seed(seed):
-    """A seed as a float array of shape (6,); its values are checked by the caller."""
+    """Convert a seed to a float array of shape (6,); the caller checks its values."""
     s = np.asarray(seed, dtype=float)
     if s.shape != (6,):
         raise ValueError('seed must have shape (6,), got %s' % (s.shape,))

@@ -54,6 +54,13 @@ _GRID_T = 2.0 * np.pi * np.arange(_GRID + 1) / _GRID
 _GRID_COS = np.cos(np.multiply.outer(_GRID_T[:-1], _K))
 _GRID_SIN = np.sin(np.multiply.outer(_GRID_T[:-1], _K))
 _SUBDIVIDE = 16
+_LEVELS = 8              # subdivision levels before an interval counts as undecided
+# cos and sin of k * j * w_L for the subdivision points j = 0..16 of level L (widths
+# w_L = 2 pi / 512 / 16^(L + 1)): g at lo + j w_L then costs two small matrix products.
+_SUB_WIDTHS = 2.0 * np.pi / _GRID / _SUBDIVIDE ** np.arange(1, _LEVELS)
+_SUB_ANGLES = [np.multiply.outer(np.arange(_SUBDIVIDE + 1) * w, _K) for w in _SUB_WIDTHS]
+_SUB_COS = [np.cos(a).T for a in _SUB_ANGLES]
+_SUB_SIN = [np.sin(a).T for a in _SUB_ANGLES]
 _CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
 _SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
@@ -207,25 +214,6 @@ def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None):
     return f, theta, reachable
 
 
-def _polish(geom, pose, t, sh, el, iterations=4):
-    """Safeguarded Newton on f_b for many (t, branch) pairs at once; returns t, f."""
-    f = branch_eval(geom, pose, t, sh, el, angles=False)
-    for _ in range(iterations):
-        active = np.abs(f) > _F_TOL
-        if not np.any(active):
-            break
-        fh = branch_eval(geom, pose, t + _NEWTON_H, sh, el, angles=False)
-        slope = (fh - f) / _NEWTON_H
-        step = np.where(active & (slope != 0.0), -f / np.where(slope != 0.0, slope, 1.0), 0.0)
-        step = np.clip(step, -1e-2, 1e-2)
-        t_new = t + step
-        f_new = branch_eval(geom, pose, t_new, sh, el, angles=False)
-        better = np.abs(f_new) < np.abs(f)
-        t = np.where(better, t_new, t)
-        f = np.where(better, f_new, f)
-    return t, f
-
-
 def _bracket_refine(geom, pose, t, s, e):
     """
     Scalar fallback: find a sign change of f_b within 1e-3 rad of t and bisect it.
@@ -233,8 +221,10 @@ def _bracket_refine(geom, pose, t, s, e):
     Bisection, not Newton: the roots that end up here sit where f_b has a square-root
     corner (the reach boundary) or a near-double root, where Newton steps are unreliable.
     """
+    P = tuple(float(x) for vec in pose for x in vec.tolist())
+
     def fb(x):
-        return float(branch_eval(geom, pose, np.array(x), s, e, angles=False))
+        return branch_scalar(geom, P, x, s, e)
 
     f0 = fb(t)
     if f0 == 0.0:
@@ -293,14 +283,15 @@ def _candidate_t6(geom, pose):
     # Rounding noise of g's values, measured on this pose: the spectrum beyond degree 10 is
     # pure rounding, so its size (with a wide margin) bounds the error of every value of g.
     total = float(np.sum(np.abs(a_k)) + np.sum(np.abs(b_k)))
-    noise = 20.0 * float(np.sum(np.abs(spectrum[d + 1:]))) + 1e-15 * total
+    # The floor covers the evaluation's own rounding, about 2 (d + 1) eps sum |c_k|.
+    noise = 20.0 * float(np.sum(np.abs(spectrum[d + 1:]))) + 5e-15 * total
     gw = _GRID_COS @ a_k + _GRID_SIN @ b_k
     gw = np.append(gw, gw[0])
     lo, hi, glo, ghi = _GRID_T[:-1], _GRID_T[1:], gw[:-1], gw[1:]
     width = 2.0 * np.pi / _GRID
     brackets = []
     flats = []
-    for level in range(8):
+    for level in range(_LEVELS):
         change = glo * ghi <= 0.0
         maybe_root = change | (np.minimum(np.abs(glo), np.abs(ghi)) <= width * width / 8.0 * m2
                                + noise)
@@ -329,13 +320,17 @@ def _candidate_t6(geom, pose):
         lo, hi, glo, ghi, change = lo[rest], hi[rest], glo[rest], ghi[rest], change[rest]
         if lo.size == 0:
             break
-        if level == 7:
+        if level == _LEVELS - 1:
             brackets.append((lo[change], hi[change], glo[change], ghi[change]))
             flats.append(np.stack([lo[~change], hi[~change]], axis=-1))
             break
         width /= _SUBDIVIDE
         pts = lo[:, None] + width * _SUB_STEPS[None, :]
-        vals = _trig_eval(a_k, b_k, pts.ravel())[0].reshape(pts.shape)
+        # g(lo + y) = sum_k (a_k cos k lo + b_k sin k lo) cos k y
+        #                 + (b_k cos k lo - a_k sin k lo) sin k y.
+        angle = np.multiply.outer(lo, _K)
+        cl, sl = np.cos(angle), np.sin(angle)
+        vals = (cl * a_k + sl * b_k) @ _SUB_COS[level] + (cl * b_k - sl * a_k) @ _SUB_SIN[level]
         vals[:, 0], vals[:, -1] = glo, ghi
         lo, hi = pts[:, :-1].ravel(), pts[:, 1:].ravel()
         glo, ghi = vals[:, :-1].ravel(), vals[:, 1:].ravel()
@@ -351,6 +346,8 @@ def _candidate_t6(geom, pose):
     x = lo - glo * (hi - lo) / denom
     for _ in range(4):
         gx, g1 = _trig_eval(a_k, b_k, x, derivatives=1)
+        if np.all(np.abs(gx) <= noise):
+            break
         same = gx * glo > 0.0
         lo, glo = np.where(same, x, lo), np.where(same, gx, glo)
         hi, ghi = np.where(same, hi, x), np.where(same, ghi, gx)
@@ -555,31 +552,91 @@ def _assign_and_polish(geom, pose, t):
     """
     Give each root of g the branch whose f_b vanishes there, and polish it on f_b.
 
+    Plain Python per root (a handful of roots, each a few scalar evaluations): cheaper here
+    than numpy's per-call overhead.
+
     :return: (theta, branch, unresolved): solutions (k, 6), their (shoulder, elbow) signs
         (k, 2), and the t6 values whose f_b would not polish below ``_POLISH_ABOVE``.
     """
-    if t.size == 0:
-        return np.zeros((0, 6)), np.zeros((0, 2)), np.zeros(0)
-    f, theta, ok = branch_eval(geom, pose, t[None, :], _SHOULDERS, _ELBOWS)
-    af = np.where(ok, np.abs(f), np.inf)
-    # The branch that vanishes at a root of g; a second one only where both nearly vanish
-    # (the two elbows meeting at the reach boundary).
-    best = np.min(af, axis=0)
-    pick_b, pick_t = np.nonzero((af < _SELECT_TOL) & (af <= 1e3 * best + 1e-9))
-    theta, fs, ok = theta[pick_b, pick_t], f[pick_b, pick_t], ok[pick_b, pick_t]
-    branch = np.stack([_SHOULDERS[pick_b, 0], _ELBOWS[pick_b, 0]], axis=-1)
-    rough = np.flatnonzero(np.abs(fs) > _POLISH_ABOVE)
-    unresolved = np.zeros(0)
-    if rough.size:
-        ts, ss, es = theta[rough, 5], branch[rough, 0], branch[rough, 1]
-        ts, fr = _polish(geom, pose, ts, ss, es)
-        for j in np.flatnonzero((np.abs(fr) > _POLISH_ABOVE) & (np.abs(fr) < 1e-5)):
-            ts[j], fr[j] = _bracket_refine(geom, pose, float(ts[j]), ss[j], es[j])
-        fs[rough] = fr
-        _, theta[rough], ok[rough] = branch_eval(geom, pose, ts, ss, es)
-        unresolved = ts[np.abs(fr) > _POLISH_ABOVE]
-    keep = ok & (np.abs(fs) < 1e-9)
-    return theta[keep], branch[keep], unresolved
+    P = tuple(float(x) for vec in pose for x in vec.tolist())
+    thetas, branches, unresolved = [], [], []
+    for t6 in t.tolist():
+        af = _abs_branch_values(geom, P, t6)
+        # The branch that vanishes at a root of g; a second one only where both nearly
+        # vanish (the two elbows meeting at the reach boundary).
+        best = min(af)
+        for (sh, el), a in zip(BRANCHES, af):
+            if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
+                continue
+            ts = t6
+            if a > _POLISH_ABOVE:
+                ts, fr = _polish_scalar(geom, P, t6, sh, el)
+                if _POLISH_ABOVE < abs(fr) < 1e-5:
+                    ts, fr = _bracket_refine(geom, pose, ts, sh, el)
+                if abs(fr) > _POLISH_ABOVE:
+                    unresolved.append(ts)
+            f, theta, K = branch_scalar(geom, P, ts, sh, el, angles=True)
+            if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:
+                thetas.append(theta)
+                branches.append((float(sh), float(el)))
+    return (np.array(thetas, dtype=float).reshape(-1, 6),
+            np.array(branches, dtype=float).reshape(-1, 2), np.array(unresolved))
+
+
+def _abs_branch_values(geom, P, t6):
+    """
+    |f_b(t6)| of the four branches in BRANCHES order (inf where out of reach), in one pass.
+
+    The same formulas as :func:`branch_scalar`, sharing what the branches have in common.
+    """
+    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
+    a5 = geom.a5
+    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    if rho > 1e-300:
+        c1, s1 = Cx / rho, Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    radial = c1 * z4x + s1 * z4y          # for the front shoulder; the back one negates it
+    out = []
+    Py = geom.d1 - Cz
+    for shoulder in (1.0, -1.0):
+        Px = shoulder * rho - geom.a1
+        P2 = Px * Px + Py * Py
+        K = (P2 - geom.k_sub) / geom.k_div
+        reachable = abs(K) <= 1.0 + 1e-12
+        root = math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+        X = geom.a2 * K + geom.L
+        for elbow in (1.0, -1.0):
+            if not reachable:
+                out.append(math.inf)
+                continue
+            Y = geom.a2 * elbow * root
+            n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+            c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / P2
+            s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / P2
+            out.append(abs(-shoulder * s23 * radial - c23 * z4z))
+    return out
+
+
+def _polish_scalar(geom, P, t, sh, el, iterations=4):
+    """Safeguarded Newton on one f_b (forward-difference slope, steps within 1e-2 rad)."""
+    f = branch_scalar(geom, P, t, sh, el)
+    for _ in range(iterations):
+        if abs(f) <= _F_TOL:
+            break
+        slope = (branch_scalar(geom, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
+        if slope == 0.0:
+            break
+        step = min(max(-f / slope, -1e-2), 1e-2)
+        f_new = branch_scalar(geom, P, t + step, sh, el)
+        if not abs(f_new) < abs(f):
+            break
+        t, f = t + step, f_new
+    return t, f
 
 
 def _solve_spherical(geom, pose):
