@@ -5,12 +5,13 @@ Each ``*_from_msg`` function returns ``(value, None)`` or ``(None, reason)``: a 
 message is data, never an exception.
 """
 
+import array
 import math
 
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from .kinematics.transforms import make_transform, quat_xyzw_to_matrix
+from .kinematics.transforms import pose_matrix
 
 #: A quaternion whose norm differs from 1 by more than this is refused.
 QUATERNION_NORM_TOLERANCE = 1e-6
@@ -32,7 +33,7 @@ def transform_from_pose_msg(pose):
         return None, ('the target orientation is not a unit quaternion (norm %.9g, tolerance '
                       '%.0e)' % (norm, QUATERNION_NORM_TOLERANCE))
     quat_xyzw = (o.x / norm, o.y / norm, o.z / norm, o.w / norm)
-    return make_transform((p.x, p.y, p.z), quat_xyzw_to_matrix(quat_xyzw)), None
+    return pose_matrix((p.x, p.y, p.z), quat_xyzw), None
 
 
 def q_from_joint_state(msg, joint_names):
@@ -74,5 +75,6 @@ def joint_state_msg(q, joint_names, stamp=None):
     if stamp is not None:
         msg.header.stamp = stamp
     msg.name = list(joint_names)
-    msg.position = [float(v) for v in q]
+    # An array('d') is taken as it is; a list would be type-checked element by element.
+    msg.position = array.array('d', q.tolist() if hasattr(q, 'tolist') else q)
     return msg

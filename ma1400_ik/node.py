@@ -26,7 +26,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -283,6 +283,23 @@ def _plain(value):
     return value
 
 
+def make_executor():
+    """
+    Make the executor ``main`` spins: rclpy's events executor (C++) where this rclpy has it.
+
+    It costs a fraction of the CPU per message of the Python SingleThreadedExecutor, which
+    stays available as ``MA1400_IK_EXECUTOR=single``. Only ``spin_once`` is used: this
+    rclpy's ``EventsExecutor.spin()`` does not serve other processes' requests here.
+    """
+    if os.environ.get('MA1400_IK_EXECUTOR', 'events') != 'single':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
+
+
 def main(args=None):
     """Entry point of ``ros2 run ma1400_ik ik_node``."""
     argv = sys.argv if args is None else args
@@ -301,7 +318,10 @@ def main(args=None):
     code = 0
     try:
         node = IKNode()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
     except ConfigurationError as e:
         print('ma1400_ik: invalid configuration: %s' % e, file=sys.stderr)
         code = 2

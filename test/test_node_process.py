@@ -27,10 +27,11 @@ MODEL = RobotModel.ma1400()
 Q0 = np.array([0.1, 0.5, -0.2, 0.2, 1.0, 0.3])
 
 
-def start(params_file=CONFIG, extra=()):
+def start(params_file=CONFIG, extra=(), executor='events'):
+    env = dict(os.environ, MA1400_IK_EXECUTOR=executor)
     return subprocess.Popen([find_executable(), '--ros-args', '--params-file', params_file,
                              *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, env=env)
 
 
 def stop(proc, sig=signal.SIGINT):
@@ -68,8 +69,9 @@ def spin_once(node, timeout):
     node.executor_.spin_once(timeout_sec=timeout)
 
 
-def test_service_and_stream_over_dds_then_sigint(client):
-    proc = start()
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_service_and_stream_over_dds_then_sigint(client, executor):
+    proc = start(executor=executor)
     try:
         srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
         assert srv.wait_for_service(timeout_sec=20.0), 'node did not come up'
@@ -114,8 +116,9 @@ def test_service_and_stream_over_dds_then_sigint(client):
     assert code == 0, err
 
 
-def test_sigterm_is_a_clean_exit(client):
-    proc = start()
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_sigterm_is_a_clean_exit(client, executor):
+    proc = start(executor=executor)
     srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
     assert srv.wait_for_service(timeout_sec=20.0)
     code, out, err = stop(proc, signal.SIGTERM)

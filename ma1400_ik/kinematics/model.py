@@ -420,7 +420,7 @@ class RobotModel:
     def _check_step(self, result, seed_q, max_step):
         if max_step is None or seed_q is None:
             return result
-        step = float(np.max(np.abs(result.q - seed_q)))
+        step = max(abs(a - b) for a, b in zip(result.q.tolist(), seed_q.tolist()))
         if step > max_step:
             return IKResult.failure(
                 'no_continuous', 'The nearest solution moves a joint by %.4g rad, more than '

@@ -32,6 +32,22 @@ def quat_xyzw_to_matrix(quat_xyzw):
     ])
 
 
+def pose_matrix(xyz, quat_xyzw):
+    """
+    Build the transform of a position and a unit quaternion in one step (the per-message path).
+
+    :param xyz: 3 floats, metres. :param quat_xyzw: 4 floats, ROS order, unit length.
+    :return: ndarray, shape (4, 4).
+    """
+    x, y, z, w = quat_xyzw
+    return np.array([
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w), xyz[0]],
+        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w), xyz[1]],
+        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y), xyz[2]],
+        [0.0, 0.0, 0.0, 1.0],
+    ], dtype=float)
+
+
 def matrix_to_quat_xyzw(R):
     """
     Convert a rotation matrix to a unit quaternion with w >= 0.
