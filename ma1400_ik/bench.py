@@ -1,6 +1,8 @@
 """
 Benchmark of the kinematics core: median and p99 per call, one process, pure Python + numpy.
 
+Per call means per pose: each pose's fastest of three passes over all poses (see per_call).
+
 Prints ours beside Robotics Toolbox's compiled Levenberg-Marquardt (``ETS.ik_LM``) and
 ``ssik`` (analytic, general 6R) on the same poses when those packages are installed
 (``pip install -r requirements-bench.txt``). Run: ``python -m ma1400_ik.bench``.
@@ -16,14 +18,26 @@ from .kinematics import RobotModel
 from .kinematics.transforms import pose_errors
 
 
-def per_call(fn, items):
-    """Run fn on every item; return (median us, p99 us, results)."""
-    times, results = [], []
-    for item in items:
-        t = time.perf_counter()
-        results.append(fn(item))
-        times.append(time.perf_counter() - t)
-    times = np.array(times) * 1e6
+PASSES = 3
+
+
+def per_call(fn, items, passes=PASSES):
+    """
+    Time fn on every item, ``passes`` times over the whole list; return (median, p99, results).
+
+    Each item's time is its fastest pass (us): on a shared machine that removes interruptions
+    by other work while each call still follows calls on other items. Peers are timed the
+    same way.
+    """
+    items = list(items)
+    times = np.full(len(items), np.inf)
+    for _ in range(passes):
+        results = []
+        for k, item in enumerate(items):
+            t = time.perf_counter()
+            results.append(fn(item))
+            times[k] = min(times[k], time.perf_counter() - t)
+    times = times * 1e6
     return float(np.median(times)), float(np.percentile(times, 99)), results
 
 
@@ -41,8 +55,8 @@ def main(argv=None):
     Q = lo + (hi - lo) * rng.uniform(size=(args.poses, 6))
     Ts = model.fk(Q)
     seeds = Q + rng.uniform(-0.05, 0.05, size=Q.shape)
-    print('ma1400_ik benchmark: %d random poses within the limits, one process, this machine'
-          % args.poses)
+    print('ma1400_ik benchmark: %d random poses within the limits, one process, this machine; '
+          'per pose the fastest of %d passes' % (args.poses, PASSES))
 
     warm = per_call(lambda i: model.ik(Ts[i], seeds[i]), range(args.poses))
     fast = sum('warm start' in r.message for r in warm[2])

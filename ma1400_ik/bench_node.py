@@ -22,7 +22,7 @@ from .kinematics import RobotModel
 
 
 def echo_main():
-    """Run a do-nothing node with the same topics: PoseStamped in, JointState out."""
+    """Run a do-nothing node with the same topics and executor: PoseStamped in, JointState out."""
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import ExternalShutdownException
@@ -43,8 +43,12 @@ def echo_main():
         pub.publish(out)
 
     node.create_subscription(PoseStamped, '~/target_pose', on_target, qos)
+    from .node import make_executor
+    executor = make_executor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
