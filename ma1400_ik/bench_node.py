@@ -89,9 +89,9 @@ def measure(label, cmd, messages, runs, service_calls, model):
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
+    from .node import make_executor
 
     proc = subprocess.Popen(cmd)
     rclpy.init()
@@ -103,7 +103,7 @@ def measure(label, cmd, messages, runs, service_calls, model):
         lambda m: answers.__setitem__((m.header.stamp.sec, m.header.stamp.nanosec),
                                       time.perf_counter()), qos)
     pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-    executor = SingleThreadedExecutor()
+    executor = make_executor()          # the client spins what the node spins
     executor.add_node(client)
     results = []
     try:
