@@ -250,8 +250,19 @@ class RobotModel:
         prev = _seed(seed)
         Q = np.full((Ts.shape[0], 6), np.nan)
         ok = np.zeros(Ts.shape[0], dtype=bool)
+        if max_step is not None and not max_step > 0.0:
+            raise ValueError('max_step must be a positive number of radians, got %r'
+                             % (max_step,))
         for i in range(0 if _not_finite(prev) else Ts.shape[0]):
-            r = self.ik(Ts[i], prev, max_step=max_step)
+            # ik()'s certified warm path without its per-call argument checks; anything
+            # else (an invalid pose, an uncertified answer) goes through ik() itself.
+            r = None
+            if rigid_problem(Ts[i]) is None:
+                local, certified = self._ik_local(Ts[i], prev)
+                if certified:
+                    r = self._check_step(local, prev, max_step)
+            if r is None:
+                r = self.ik(Ts[i], prev, max_step=max_step)
             if r.success:
                 Q[i], ok[i], prev = r.q, True, r.q
         return Q, ok
