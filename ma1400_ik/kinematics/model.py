@@ -379,15 +379,21 @@ class RobotModel:
         sign, shift = self._sign_list, self._shift_list
         qq = q.tolist()
         m = self.dh.fk_list([sign[j] * qq[j] + shift[j] for j in range(6)])
-        t = T.tolist()
-        pe = math.sqrt((m[9] - t[0][3]) ** 2 + (m[10] - t[1][3]) ** 2 + (m[11] - t[2][3]) ** 2)
+        (t00, t01, t02, t03), (t10, t11, t12, t13), (t20, t21, t22, t23), _ = T.tolist()
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = m
+        pe = math.sqrt((px - t03) ** 2 + (py - t13) ** 2 + (pz - t23) ** 2)
         # D = R_fk^T R_target: its trace and skew part give the angle (accurate near 0).
-        d = [[m[i] * t[0][j] + m[3 + i] * t[1][j] + m[6 + i] * t[2][j] for j in range(3)]
-             for i in range(3)]
-        sin_angle = 0.5 * math.sqrt((d[2][1] - d[1][2]) ** 2 + (d[0][2] - d[2][0]) ** 2
-                                    + (d[1][0] - d[0][1]) ** 2)
-        cos_angle = 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0)
-        return pe, math.atan2(sin_angle, cos_angle)
+        # D[i][j] = column i of R_fk . column j of R_target.
+        d01 = r00 * t01 + r10 * t11 + r20 * t21
+        d10 = r01 * t00 + r11 * t10 + r21 * t20
+        d02 = r00 * t02 + r10 * t12 + r20 * t22
+        d20 = r02 * t00 + r12 * t10 + r22 * t20
+        d12 = r01 * t02 + r11 * t12 + r21 * t22
+        d21 = r02 * t01 + r12 * t11 + r22 * t21
+        trace = (r00 * t00 + r10 * t10 + r20 * t20 + r01 * t01 + r11 * t11 + r21 * t21
+                 + r02 * t02 + r12 * t12 + r22 * t22)
+        sin_angle = 0.5 * math.sqrt((d21 - d12) ** 2 + (d02 - d20) ** 2 + (d10 - d01) ** 2)
+        return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
 
     @staticmethod
     def _locally_unique(g, P, t6, shoulder, elbow, K, step, slope):
