@@ -283,7 +283,7 @@ def _plain(value):
     return value
 
 
-def make_executor():
+def make_executor(context=None):
     """
     Make the executor ``main`` spins: rclpy's events executor (C++) where this rclpy has it.
 
@@ -294,10 +294,10 @@ def make_executor():
     if os.environ.get('MA1400_IK_EXECUTOR', 'events') != 'single':
         try:
             from rclpy.experimental import EventsExecutor
-            return EventsExecutor()
+            return EventsExecutor(context=context)
         except ImportError:
             pass
-    return SingleThreadedExecutor()
+    return SingleThreadedExecutor(context=context)
 
 
 def main(args=None):

@@ -38,8 +38,8 @@ class NodeUnderTest:
 
     def __init__(self, config=CONFIG, start_node=True, client_name='stress_client'):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from ma1400_ik_interfaces.srv import SolveIK
+        from .node import make_executor
         self.proc = None
         if start_node:
             self.proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file',
@@ -48,7 +48,7 @@ class NodeUnderTest:
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
         self.client = rclpy.create_node(client_name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(self.context)      # what the node spins
         self.executor.add_node(self.client)
         self.srv = self.client.create_client(SolveIK, '/ma1400_ik/solve_ik')
         if not self.srv.wait_for_service(timeout_sec=30.0):
@@ -331,32 +331,44 @@ def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0)
     out_caller, _ = caller.communicate(timeout=60)
     calls = json.loads(out_caller.strip().splitlines()[-1])
     out = s.check()
-    out.update(service_ms=np.array(calls['ms']), unanswered=calls['unanswered'],
-               parameter_changes=changes[0])
+    out.update(service_ms=np.array(calls['ms']['seeded'] + calls['ms']['unseeded']),
+               service_ms_by_kind={k: np.array(v) for k, v in calls['ms'].items()},
+               unanswered=calls['unanswered'], parameter_changes=changes[0])
     return out
 
 
 def caller_main(seconds, period):
-    """Call solve_ik every ``period`` s for ``seconds``; print the latencies as JSON."""
+    """
+    Call solve_ik every ``period`` s for ``seconds``; print the latencies as JSON.
+
+    The calls alternate between two kinds of one-shot request for a pose away from the
+    stream: 'seeded' (the caller's own seed, 0.01 rad off: the warm path) and 'unseeded'
+    (the node's seed, the stream's last solution: a full enumeration, then NO_CONTINUOUS).
+    """
     import json
     from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
+    from sensor_msgs.msg import JointState
     model = RobotModel.from_yaml(CONFIG)
     node = NodeUnderTest(start_node=False, client_name='stress_caller')
     q = np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5])
-    request = SolveIK.Request(target=pose_msg(PoseStamped, model.fk(q)))
-    times, unanswered = [], 0
+    target = pose_msg(PoseStamped, model.fk(q))
+    requests = {'unseeded': SolveIK.Request(target=target),
+                'seeded': SolveIK.Request(target=target, seed=JointState(
+                    name=model.joint_names, position=[float(v) for v in q + 0.01]))}
+    times = {kind: [] for kind in requests}
+    unanswered = 0
     end = time.perf_counter() + seconds
     t_next = time.perf_counter()
+    k = 0
     while time.perf_counter() < end:
-        now = time.time()
-        request.target.header.stamp.sec = int(now)
-        request.target.header.stamp.nanosec = int((now % 1) * 1e9)
-        response, dt = node.call(request)
+        kind = ('unseeded', 'seeded')[k % 2]
+        k += 1
+        response, dt = node.call(requests[kind])
         if response is None:
             unanswered += 1
         else:
-            times.append(dt * 1e3)
+            times[kind].append(dt * 1e3)
         t_next += period
         while time.perf_counter() < t_next:
             node.executor.spin_once(timeout_sec=max(0.0, t_next - time.perf_counter()))
@@ -433,6 +445,9 @@ def main(argv=None):
                      out['largest_step'], len(out['service_ms']),
                      np.percentile(out['service_ms'], 50), np.percentile(out['service_ms'], 99),
                      out['unanswered'], out['parameter_changes']))
+            for kind, ms in sorted(out['service_ms_by_kind'].items()):
+                print('  %-8s calls: %d, round trip p50 %.2f ms, p99 %.2f ms'
+                      % (kind, len(ms), np.percentile(ms, 50), np.percentile(ms, 99)))
         else:
             seconds = args.seconds or 600.0
             print('soak: %.0f s at 250 Hz plus 10 Hz service calls' % seconds)
