@@ -221,7 +221,7 @@ def _bracket_refine(geom, pose, t, s, e):
     Bisection, not Newton: the roots that end up here sit where f_b has a square-root
     corner (the reach boundary) or a near-double root, where Newton steps are unreliable.
     """
-    P = tuple(float(x) for vec in pose for x in vec.tolist())
+    P = _as_floats(pose)
 
     def fb(x):
         return branch_scalar(geom, P, x, s, e)
@@ -558,7 +558,7 @@ def _assign_and_polish(geom, pose, t):
     :return: (theta, branch, unresolved): solutions (k, 6), their (shoulder, elbow) signs
         (k, 2), and the t6 values whose f_b would not polish below ``_POLISH_ABOVE``.
     """
-    P = tuple(float(x) for vec in pose for x in vec.tolist())
+    P = _as_floats(pose)
     thetas, branches, unresolved = [], [], []
     for t6 in t.tolist():
         af = _abs_branch_values(geom, P, t6)
@@ -685,6 +685,11 @@ def pose_floats(T_base_flange, geom):
     wx, wy, wz = m[0][2], m[1][2], m[2][2]
     return (m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], wx, wy, wz,
             m[0][3] - geom.d6 * wx, m[1][3] - geom.d6 * wy, m[2][3] - geom.d6 * wz)
+
+
+def _as_floats(pose):
+    """Return the 12 floats of :func:`pose_floats` from the vectors of :func:`pose_vectors`."""
+    return tuple(float(x) for vec in pose for x in vec.tolist())
 
 
 def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
