@@ -48,6 +48,25 @@ def test_any_seed_gets_the_nearest_solution(model):
         assert np.max(np.abs(r.q - seed)) <= best + 1e-12
 
 
+@pytest.mark.parametrize('phi', [0.02, 0.08, 0.15, 0.25, math.pi - 0.1])
+def test_near_stretch_or_fold_warm_answers_are_the_nearest(model, phi):
+    # The elbow angle phi = theta3 + beta near 0 (stretch) or pi (fold): the other elbow's
+    # solution is close, which the fast path's certificate must exclude or leave alone.
+    rng = np.random.default_rng(int(phi * 1000))
+    beta = model.geometry.beta
+    for q in random_q_within_limits(model, rng, 40):
+        q[2] = (model.theta_to_q(np.r_[0, 0, phi * rng.choice([-1, 1]) - beta, 0, 0, 0]))[2]
+        T = model.fk(q)
+        seed = q + rng.uniform(-0.1, 0.1, 6)
+        r = model.ik(T, seed=seed)
+        if not r.success:            # q[2] moved outside the limits: nothing to compare
+            assert not model.within_limits(q)
+            continue
+        assert_verified(model, T, r)
+        _, best = nearest_by_enumeration(model, T, seed)
+        assert np.max(np.abs(r.q - seed)) <= best + 1e-12
+
+
 def test_seeds_next_to_a_close_pair_pick_the_nearer_one(model):
     # Two solutions 0.05 deg apart in theta6: from a seed between them the fast path must
     # not settle for the farther one.

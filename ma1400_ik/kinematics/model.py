@@ -409,15 +409,16 @@ class RobotModel:
         - same branch: f_b stays within 50 % of its tangent line at four points of the window
           (a sampled check, not a bound).
         """
-        window = 2.0 * step + 0.02
-        margin = 2.0 * step + 0.05
+        # The bounds use the window exactly (plus a hair for rounding); the sampled check
+        # looks a little wider.
+        margin = 2.0 * step + 1e-6
         ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
         ct, st = math.cos(t6), math.sin(t6)
         Cx = cx - g.a5 * (ct * ux - st * vx)
         Cy = cy - g.a5 * (ct * uy - st * vy)
         Cz = cz - g.a5 * (ct * uz - st * vz)
         rho = math.hypot(Cx, Cy)
-        moved = g.a5 * window
+        moved = g.a5 * margin
         if not moved < rho or math.pi - math.asin(moved / rho) < margin:
             return False
         radial = shoulder * rho - g.a1
@@ -428,6 +429,7 @@ class RobotModel:
             return False
         if slope == 0.0:      # the secant's last slope estimate of f_b' at t6
             return False
+        window = 2.0 * step + 0.02
         for x in (-window, -0.5 * window, 0.5 * window, window):
             fx = offset_wrist.branch_scalar(g, P, t6 + x, shoulder, elbow)
             if abs(fx - slope * x) > 0.5 * abs(slope * x):
