@@ -105,7 +105,10 @@ def stream(model, Ts, rate):
     pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
     sent, answers = {}, {}
 
+    seen = []
+
     def on_solution(msg):
+        seen.append(1)
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         if key in sent:
             answers[sent[key][0]] = (time.perf_counter() - sent[key][1], np.array(msg.position))
@@ -116,12 +119,10 @@ def stream(model, Ts, rate):
     try:
         if not srv.wait_for_service(timeout_sec=20.0):
             return 'the node did not come up within 20 s'
-        # Both directions matched before streaming, or the first answers can be lost.
-        deadline = time.monotonic() + 10.0
-        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
-                and time.monotonic() < deadline:
-            rclpy.spin_once(client, timeout_sec=0.05)
         messages = [pose_msg(PoseStamped, T) for T in Ts]
+        # One answered target before streaming, or the first answers can be lost.
+        wait_for_round_trip(lambda t: rclpy.spin_once(client, timeout_sec=t), pub, sub,
+                            messages[0], lambda: len(seen) > 0)
         period = 1.0 / rate
         t_next = time.perf_counter()
         for i, msg in enumerate(messages):
@@ -144,6 +145,35 @@ def stream(model, Ts, rate):
         client.destroy_node()
         rclpy.try_shutdown()
     return format_report(model, Ts, answers, response)
+
+
+def wait_for_round_trip(spin_once, pub, sub, msg, answered, timeout=10.0):
+    """
+    Publish ``msg`` every 50 ms until ``answered()`` holds; return whether it did in time.
+
+    Each end of a topic matches the other on its own schedule: the client can see the
+    node's publisher before that publisher has matched the client's subscription, and a
+    solution published in between is lost (reliable, but volatile). Matched counts on the
+    client side are therefore not enough; one target answered end to end is. ``msg`` should
+    be the stream's first target (the node is seeded by it); its stamp is set to 1 s.
+
+    :param spin_once: callable(timeout_s) spinning the client once.
+    """
+    deadline = time.monotonic() + timeout
+    while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
+            and time.monotonic() < deadline:
+        spin_once(0.05)
+    stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 0
+    try:
+        while not answered() and time.monotonic() < deadline:
+            pub.publish(msg)
+            end = time.monotonic() + 0.05
+            while not answered() and time.monotonic() < end:
+                spin_once(0.01)
+    finally:
+        msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    return answered()
 
 
 def pose_msg(PoseStamped, T):

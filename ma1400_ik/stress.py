@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from .demo import find_executable, pose_msg
+from .demo import find_executable, pose_msg, wait_for_round_trip
 from .kinematics import RobotModel
 from .kinematics.transforms import pose_errors
 
@@ -245,16 +245,17 @@ class Streamer:
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.node, self.model = node, model
         self.sent, self.got = {}, {}
+        self.answers = 0
         sub = node.client.create_subscription(JointState, '/ma1400_ik/joint_solution',
                                               self._on_solution, qos)
         self.pub = node.client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-        end = time.monotonic() + 10.0
-        while (self.pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
-                and time.monotonic() < end:
-            node.executor.spin_once(timeout_sec=0.05)
+        if not wait_for_round_trip(lambda t: node.executor.spin_once(timeout_sec=t), self.pub,
+                                   sub, self.msgs[0], lambda: self.answers > 0):
+            raise RuntimeError('no target was answered within 10 s')
         self.index = 0
 
     def _on_solution(self, msg):
+        self.answers += 1
         key = msg.header.stamp.nanosec + 1000000000 * msg.header.stamp.sec
         if key in self.sent:
             self.got[key] = (time.perf_counter(), np.array(msg.position))

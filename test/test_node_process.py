@@ -11,7 +11,7 @@ import time
 
 from conftest import FK_TOL
 from geometry_msgs.msg import PoseStamped
-from ma1400_ik.demo import find_executable, pose_msg
+from ma1400_ik.demo import find_executable, pose_msg, wait_for_round_trip
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik_interfaces.srv import SolveIK
@@ -87,11 +87,10 @@ def test_service_and_stream_over_dds_then_sigint(client, executor):
         sub = client.create_subscription(JointState, '/ma1400_ik/joint_solution', got.append,
                                          qos)
         pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-        end = time.monotonic() + 10.0
-        # Matched both ways (not just discovered), or the first answer can be lost.
-        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
-                and time.monotonic() < end:
-            spin_once(client, 0.05)
+        # One target answered end to end first, or the first answers can be lost.
+        assert wait_for_round_trip(lambda t: spin_once(client, t), pub, sub,
+                                   pose_msg(PoseStamped, T), lambda: len(got) > 0)
+        got.clear()
         Ts = []
         for k in range(100):
             Tk = T.copy()
@@ -103,9 +102,14 @@ def test_service_and_stream_over_dds_then_sigint(client, executor):
             t_next = time.monotonic() + 0.004                 # 250 Hz
             while time.monotonic() < t_next:
                 spin_once(client, 0.001)
+
+        def answers():
+            return [m for m in got if m.header.stamp.sec == 10]    # not a late warm-up one
+
         end = time.monotonic() + 5.0
-        while len(got) < len(Ts) and time.monotonic() < end:
+        while len(answers()) < len(Ts) and time.monotonic() < end:
             spin_once(client, 0.05)
+        got = answers()
         assert [m.header.stamp.nanosec for m in got] == list(range(100))
         Q = np.array([m.position for m in got])
         pe, oe = pose_errors(MODEL.fk(Q), np.array(Ts))
