@@ -4,7 +4,7 @@ import math
 
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
-from ma1400_ik.kinematics.transforms import make_transform, quat_xyzw_to_matrix
+from ma1400_ik.kinematics.transforms import make_transform, pose_matrix, quat_xyzw_to_matrix
 import numpy as np
 import pytest
 
@@ -74,3 +74,13 @@ def test_tool_and_base_compose(model):
 def test_fk_rejects_wrong_shapes(model, bad):
     with pytest.raises(ValueError, match='shape'):
         model.fk(bad)
+
+
+def test_one_step_pose_matrix_matches_make_transform():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        xyz = rng.uniform(-2.0, 2.0, 3)
+        np.testing.assert_array_equal(pose_matrix(xyz, quat),
+                                      make_transform(xyz, quat_xyzw_to_matrix(quat)))
