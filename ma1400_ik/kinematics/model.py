@@ -193,9 +193,7 @@ class RobotModel:
         """
         T = _pose('T', T)
         seed_q = None if seed is None else _seed(seed)
-        if max_step is not None and not max_step > 0.0:
-            raise ValueError('max_step must be a positive number of radians, got %r'
-                             % (max_step,))
+        _check_max_step(max_step)
         if method not in ('robust', 'paper'):
             raise ValueError("method must be 'robust' or 'paper', got %r" % (method,))
         problem = rigid_problem(T)
@@ -250,9 +248,7 @@ class RobotModel:
         prev = _seed(seed)
         Q = np.full((Ts.shape[0], 6), np.nan)
         ok = np.zeros(Ts.shape[0], dtype=bool)
-        if max_step is not None and not max_step > 0.0:
-            raise ValueError('max_step must be a positive number of radians, got %r'
-                             % (max_step,))
+        _check_max_step(max_step)
         for i in range(0 if _not_finite(prev) else Ts.shape[0]):
             # ik()'s certified warm path without its per-call argument checks; anything
             # else (an invalid pose, an uncertified answer) goes through ik() itself.
@@ -409,8 +405,8 @@ class RobotModel:
         - same branch: f_b stays within 50 % of its tangent line at four points of the window
           (a sampled check, not a bound).
         """
-        # The bounds use the window exactly (plus a hair for rounding); the sampled check
-        # looks a little wider.
+        # 2 step (plus a hair for rounding) is both the theta6 window of the two bounds and
+        # the separation they must prove; the sampled same-branch check looks wider.
         margin = 2.0 * step + 1e-6
         ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
         ct, st = math.cos(t6), math.sin(t6)
@@ -536,6 +532,11 @@ def _seed(seed):
     if s.shape != (6,):
         raise ValueError('seed must have shape (6,), got %s' % (s.shape,))
     return s
+
+
+def _check_max_step(max_step):
+    if max_step is not None and not max_step > 0.0:
+        raise ValueError('max_step must be a positive number of radians, got %r' % (max_step,))
 
 
 def _not_finite(q):
