@@ -229,6 +229,74 @@ def test_ik_path_never_jumps_branch_silently(model):
     assert ok[0] and ok[1] and not ok[2]
 
 
+def chain_of_single_solves(model, Ts, seed, max_step=None):
+    """ik_path's definition, one ik() call per pose (the reference for the batched path)."""
+    prev, Q, ok = seed, np.full((len(Ts), 6), np.nan), np.zeros(len(Ts), dtype=bool)
+    for i, T in enumerate(Ts):
+        r = model.ik(T, seed=prev, max_step=max_step)
+        if r.success:
+            Q[i], ok[i], prev = r.q, True, r.q
+    return Q, ok
+
+
+def random_smooth_path(model, rng, n):
+    """Make a random joint-space curve through the limits; return its poses (n, 4, 4), q0."""
+    q0 = random_q_within_limits(model, rng, 1)[0]
+    q1 = q0 + rng.uniform(-0.6, 0.6, 6)
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    return model.fk(q0 + s * (q1 - q0) + 0.1 * np.sin(3.0 * s) * rng.uniform(-1, 1, 6)), q0
+
+
+@pytest.mark.parametrize('case', range(12))
+def test_ik_path_equals_the_chain_of_single_solves(model, case):
+    # ik_path solves smooth stretches in blocks; every answer must be the one the
+    # pose-by-pose chain gives (also across limits, near singularities, with max_step).
+    rng = np.random.default_rng(100 + case)
+    Ts, q0 = random_smooth_path(model, rng, 300)
+    if case % 3 == 1:
+        Ts[150] = model.fk(q0 + 2.0)                 # a jump the chain must refuse
+    if case % 3 == 2:
+        Ts[77, 0, 0] = np.nan                        # an invalid pose mid-path
+    max_step = 0.3 if case % 2 else None
+    Q, ok = model.ik_path(Ts, q0, max_step=max_step)
+    Q_ref, ok_ref = chain_of_single_solves(model, Ts, q0, max_step=max_step)
+    np.testing.assert_array_equal(ok, ok_ref)
+    np.testing.assert_allclose(Q[ok], Q_ref[ok], atol=1e-9)
+
+
+@pytest.mark.parametrize('through', ['close_pair', 'elbow_stretch', 'wrist_flip'])
+def test_ik_path_through_hard_regions_equals_the_chain(model, through):
+    # Paths through a close pair of solutions (0.05 deg apart in theta6), through full
+    # stretch of the elbow and through theta5 = 0: there the nearest solution is not always
+    # the root Newton finds first, so the batch must defer to the chain's certificate.
+    beta = model.geometry.beta
+    if through == 'close_pair':
+        q0 = np.array([-2.597849, 1.859386, 1.108211, 0.296144, 0.740868, -2.510882])
+        dq = np.array([0.002, -0.003, 0.004, 0.01, -0.02, 0.03])
+    elif through == 'elbow_stretch':
+        q0 = np.array([0.3, 0.2, -beta - 0.08, 0.4, 0.9, 0.2])
+        dq = np.array([0.0, 0.0, 0.16, 0.05, -0.05, 0.1])
+    else:
+        q0 = np.array([0.3, 0.5, -0.2, 0.6, -0.1, 0.4])
+        dq = np.array([0.0, 0.0, 0.0, 0.1, 0.2, -0.1])
+    s = np.linspace(-1.0, 1.0, 150)[:, None]
+    Ts = model.fk(q0 + s * dq)
+    for seed in (q0 - dq, q0 - dq + 0.01):
+        Q, ok = model.ik_path(Ts, seed)
+        Q_ref, ok_ref = chain_of_single_solves(model, Ts, seed)
+        np.testing.assert_array_equal(ok, ok_ref)
+        np.testing.assert_allclose(Q[ok], Q_ref[ok], atol=1e-9)
+
+
+def test_ik_path_blocks_on_the_weld_path_match_single_solves(model):
+    Ts = weld_path(model)
+    seed = np.array([0.1, 0.4, 0.1, 0.3, 0.8, 0.2])
+    Q, ok = model.ik_path(Ts, seed, max_step=0.2)
+    Q_ref, ok_ref = chain_of_single_solves(model, Ts, seed, max_step=0.2)
+    assert ok.all() and ok_ref.all()
+    np.testing.assert_allclose(Q, Q_ref, atol=1e-12)
+
+
 def test_results_carry_branch_flags(model):
     r = model.ik(model.fk(np.array([0.2, 0.3, 0.1, 0.4, 0.5, 0.6])))
     assert r.branch == {'shoulder': 'front', 'elbow': 'up', 'wrist': 'noflip'}

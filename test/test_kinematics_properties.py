@@ -6,6 +6,7 @@ from conftest import FK_TOL
 from hypothesis import given, HealthCheck, settings, strategies as st
 from ma1400_ik.kinematics import RobotModel, STATUSES
 from ma1400_ik.kinematics.transforms import make_transform, pose_errors, quat_xyzw_to_matrix
+from ma1400_ik.kinematics.transforms import rigid_mask, rigid_problem
 import numpy as np
 
 MODEL = RobotModel.ma1400()
@@ -75,3 +76,13 @@ def test_garbage_seeds_are_reported_not_raised(values, seed):
             assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
         Q, ok = MODEL.ik_path(target[None], np.array(seed))
         assert ok[0] == r.success or not ok[0]
+
+
+@SETTINGS
+@given(st.lists(anything, min_size=16, max_size=16), unit, st.floats(0.0, 1e-5))
+def test_batched_rigid_check_agrees_with_the_single_one(values, quat, noise):
+    quat = np.array(quat) / np.linalg.norm(quat)
+    near = make_transform([0.1, 0.2, 0.3], quat_xyzw_to_matrix(quat))
+    near[:3, :3] += noise * np.sin(np.arange(9.0)).reshape(3, 3)   # on both sides of 1e-6
+    Ts = np.stack([np.array(values).reshape(4, 4), near])
+    assert rigid_mask(Ts).tolist() == [rigid_problem(T) is None for T in Ts]

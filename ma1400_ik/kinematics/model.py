@@ -18,7 +18,7 @@ from .config import DEFAULTS, parameters_from_yaml, validate_parameters
 from .dh import DHTable
 from .result import IKResult
 from .transforms import invert_transform, make_transform, pose_errors, quat_xyzw_to_matrix
-from .transforms import rigid_problem
+from .transforms import rigid_mask, rigid_problem
 
 TWO_PI = 2.0 * math.pi
 #: Default FK acceptance: a solution is returned only when its residual is below this,
@@ -30,6 +30,8 @@ DUPLICATE_TOLERANCE = 1e-7
 LIMIT_SLACK = 1e-9
 #: The warm-start fast path is used only within this distance (rad) of the seed.
 WARM_RADIUS = 0.25
+#: ik_path solves blocks of this many poses at once, doubling while the path stays smooth.
+_BLOCK_MIN, _BLOCK_MAX = 8, 256
 
 # The family the solver supports: alpha in degrees, and the entries that must be zero.
 _ALPHA_DEG = (-90.0, 0.0, -90.0, 90.0, -90.0, 0.0)
@@ -249,11 +251,28 @@ class RobotModel:
         Q = np.full((Ts.shape[0], 6), np.nan)
         ok = np.zeros(Ts.shape[0], dtype=bool)
         _check_max_step(max_step)
-        for i in range(0 if _not_finite(prev) else Ts.shape[0]):
+        n = 0 if _not_finite(prev) else Ts.shape[0]
+        rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
+        i, block, rate = 0, _BLOCK_MIN, 0.0
+        while i < n:
+            # Many poses at once where the path is smooth (see _path_block); the answers are
+            # those of the pose-by-pose chain below, which takes over wherever a block stops.
+            if not self.geometry.spherical and rigid[i]:
+                m = min(block, n - i)
+                m = int(np.argmin(rigid[i:i + m])) if not rigid[i:i + m].all() else m
+                Qb, tb, t_start = self._path_block(Ts[i:i + m], prev, rate, max_step)
+                k = Qb.shape[0]
+                if k:
+                    Q[i:i + k], ok[i:i + k], prev = Qb, True, Qb[-1]
+                    rate = float(tb[-1] - (tb[-2] if k > 1 else t_start))
+                    i += k
+                    block = min(2 * block, _BLOCK_MAX) if k == m else _BLOCK_MIN
+                    continue
+                block = _BLOCK_MIN
             # ik()'s certified warm path without its per-call argument checks; anything
             # else (an invalid pose, an uncertified answer) goes through ik() itself.
             r = None
-            if rigid_problem(Ts[i]) is None:
+            if rigid[i]:
                 local, certified = self._ik_local(Ts[i], prev)
                 if certified:
                     r = self._check_step(local, prev, max_step)
@@ -261,6 +280,7 @@ class RobotModel:
                 r = self.ik(Ts[i], prev, max_step=max_step)
             if r.success:
                 Q[i], ok[i], prev = r.q, True, r.q
+            i += 1
         return Q, ok
 
     def branch_of(self, q):
@@ -366,6 +386,76 @@ class RobotModel:
         certified = step <= WARM_RADIUS and self._locally_unique(g, P, t6, shoulder, elbow, K,
                                                                  step, slope)
         return result, certified
+
+    def _path_block(self, Ts, prev, rate, max_step):
+        """
+        Solve consecutive poses of a path at once, as the warm path would one by one.
+
+        Newton on the branch of ``prev`` for every pose (theta6 guesses extrapolated at
+        ``rate`` rad per pose), then per pose the warm path's acceptance: converged, within
+        the limits at the winding nearest the previous pose's solution, on the same branch,
+        FK-verified, within ``WARM_RADIUS`` and ``max_step`` of the previous solution, and
+        certified nearest to it by ``_locally_unique``'s tests. Each accepted solution is
+        therefore exactly the chain's answer for its pose.
+
+        :param Ts: ndarray (n, 4, 4), rigid tool poses. :param prev: ndarray (6,), the
+            solution before Ts[0] (rad).
+        :return: (Q, t6, t6_start): the leading k poses accepted, Q (k, 6) and their t6
+            (k,); t6_start is prev's theta6.
+        """
+        g = self.geometry
+        theta_prev = self.q_to_theta(prev)
+        shoulder, elbow = self._arm_branch(theta_prev.tolist())
+        F = self._flange_pose(Ts) if not self._plain else Ts
+        u, v, w, p = F[:, :3, 0].T, F[:, :3, 1].T, F[:, :3, 2].T, F[:, :3, 3].T
+        pose = (u, v, w, p - g.d6 * w)
+        t_start = float(theta_prev[5])
+        guess = t_start + rate * np.arange(1, Ts.shape[0] + 1)
+        t6, f, slope, converged, K = offset_wrist.local_solve_batch(g, pose, guess, shoulder,
+                                                                    elbow)
+        _, theta, _ = offset_wrist.branch_eval(g, pose, t6, shoulder, elbow)
+        q = self.joint_sign * (theta - self._theta_shift)
+        q = np.unwrap(np.vstack([prev, q]), axis=0)           # the winding nearest the last
+        step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
+        q = q[1:]
+        good = converged & (np.abs(f) <= 1e-13) & (np.abs(K) <= 1.0) & (step <= WARM_RADIUS)
+        good &= np.all((q >= self.qlim[:, 0] - LIMIT_SLACK)
+                       & (q <= self.qlim[:, 1] + LIMIT_SLACK), axis=1)
+        if max_step is not None:
+            good &= step <= max_step
+        th = self.q_to_theta(q)
+        t23 = th[:, 1] + th[:, 2]
+        radial = g.a1 + g.a2 * np.cos(th[:, 1]) + g.a3 * np.cos(t23) - g.d4 * np.sin(t23)
+        good &= (np.where(radial >= 0.0, 1.0, -1.0) == shoulder)
+        good &= (np.where(np.sin(th[:, 2] + g.beta) >= 0.0, 1.0, -1.0) == elbow)
+        pe, oe = pose_errors(self.fk(q), Ts)
+        good &= (pe <= self.tolerance) & (oe <= self.tolerance)
+        good &= self._locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
+        k = int(np.argmin(good)) if not good.all() else good.size
+        return q[:k], t6[:k], t_start
+
+    @staticmethod
+    def _locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope):
+        """:meth:`_locally_unique` for many poses of one branch (numpy); bool (n,)."""
+        margin = 2.0 * step + 1e-6
+        u, v, w, c0 = pose
+        ct, st = np.cos(t6), np.sin(t6)
+        C = [c0[i] - g.a5 * (ct * u[i] - st * v[i]) for i in range(3)]
+        rho = np.hypot(C[0], C[1])
+        moved = g.a5 * margin
+        with np.errstate(invalid='ignore'):
+            ok = (moved < rho) & (np.pi - np.arcsin(np.minimum(moved / rho, 1.0)) >= margin)
+            radial = shoulder * rho - g.a1
+            dK = (2.0 * np.hypot(radial, g.d1 - C[2]) * moved + moved * moved) / g.k_div
+            phi_min = np.arccos(np.minimum(1.0, K + dK))
+            phi_max = np.arccos(np.maximum(-1.0, K - dK))
+        ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
+        ok &= slope != 0.0
+        window = 2.0 * step + 0.02
+        x = np.array([-1.0, -0.5, 0.5, 1.0])[:, None] * window
+        fx = offset_wrist.branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
+        ok &= np.all(np.abs(fx - slope * x) <= 0.5 * np.abs(slope * x), axis=0)
+        return ok
 
     def _residual(self, q, T):
         """FK residual (m, rad) of one configuration; plain Python when there is no tool/base."""

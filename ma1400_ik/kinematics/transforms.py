@@ -168,6 +168,24 @@ def rigid_problem(T):
     return None
 
 
+def rigid_mask(Ts):
+    """
+    Tell per pose whether :func:`rigid_problem` would accept it, for many poses at once.
+
+    :param Ts: ndarray, shape (N, 4, 4).
+    :return: bool ndarray, shape (N,); the same tests and tolerance as ``rigid_problem``.
+    """
+    with np.errstate(invalid='ignore', over='ignore'):
+        finite = np.all(np.isfinite(Ts.reshape(-1, 16)), axis=1)
+        R = np.where(finite[:, None, None], Ts[:, :3, :3], 0.0)
+        gram = np.swapaxes(R, 1, 2) @ R
+        deviation = np.max(np.abs(gram - np.eye(3)).reshape(-1, 9), axis=1)
+        det = np.einsum('ni,ni->n', np.cross(R[:, :, 0], R[:, :, 1]), R[:, :, 2])
+        last = np.all(Ts[:, 3, :] == np.array([0.0, 0.0, 0.0, 1.0]), axis=1)
+        return (finite & (np.max(np.abs(R).reshape(-1, 9), axis=1) <= 1.0 + RIGID_TOLERANCE)
+                & (deviation <= RIGID_TOLERANCE) & (det >= 0.0) & last)
+
+
 def pose_errors(T_a, T_b):
     """
     Distance between two poses.
