@@ -288,6 +288,21 @@ def test_ik_path_through_hard_regions_equals_the_chain(model, through):
         np.testing.assert_allclose(Q[ok], Q_ref[ok], atol=1e-9)
 
 
+def test_ik_path_with_tool_and_base_equals_the_chain():
+    params = dict(DEFAULTS)
+    params.update({'tool.xyz': [0.02, -0.01, 0.15],
+                   'tool.quat_xyzw': [0.0, 0.0, math.sin(0.4), math.cos(0.4)],
+                   'base.xyz': [0.5, 0.2, 0.1],
+                   'base.quat_xyzw': [0.0, math.sin(0.1), 0.0, math.cos(0.1)]})
+    model = RobotModel.from_parameters(params)
+    rng = np.random.default_rng(7)
+    Ts, q0 = random_smooth_path(model, rng, 200)
+    Q, ok = model.ik_path(Ts, q0)
+    Q_ref, ok_ref = chain_of_single_solves(model, Ts, q0)
+    np.testing.assert_array_equal(ok, ok_ref)
+    np.testing.assert_allclose(Q[ok], Q_ref[ok], atol=1e-9)
+
+
 def test_ik_path_blocks_on_the_weld_path_match_single_solves(model):
     Ts = weld_path(model)
     seed = np.array([0.1, 0.4, 0.1, 0.3, 0.8, 0.2])

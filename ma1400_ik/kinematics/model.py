@@ -406,7 +406,7 @@ class RobotModel:
         g = self.geometry
         theta_prev = self.q_to_theta(prev)
         shoulder, elbow = self._arm_branch(theta_prev.tolist())
-        F = self._flange_pose(Ts) if not self._plain else Ts
+        F = self._flange_pose(Ts)                             # (n, 4, 4)
         u, v, w, p = F[:, :3, 0].T, F[:, :3, 1].T, F[:, :3, 2].T, F[:, :3, 3].T
         pose = (u, v, w, p - g.d6 * w)
         t_start = float(theta_prev[5])
