@@ -2,6 +2,7 @@
 
 import math
 import os
+import warnings
 
 from conftest import FK_TOL, Q_TOL, random_q_within_limits
 from ma1400_ik.kinematics import IKResult, RobotModel, STATUSES
@@ -301,6 +302,16 @@ def test_ik_path_with_tool_and_base_equals_the_chain():
     Q_ref, ok_ref = chain_of_single_solves(model, Ts, q0)
     np.testing.assert_array_equal(ok, ok_ref)
     np.testing.assert_allclose(Q[ok], Q_ref[ok], atol=1e-9)
+
+
+@pytest.mark.parametrize('x', [1e3, 1e150, 1e300])
+def test_ik_path_through_huge_coordinates_warns_nothing_and_carries_on(model, x):
+    Ts = weld_path(model, 100)
+    Ts[40:50, 0, 3] = x
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')              # numpy overflow warnings would raise
+        Q, ok = model.ik_path(Ts, seed=np.array([0.1, 0.4, 0.1, 0.3, 0.8, 0.2]))
+    assert not ok[40:50].any() and ok[:40].all() and ok[50:].all()
 
 
 def test_ik_path_blocks_on_the_weld_path_match_single_solves(model):

@@ -403,6 +403,11 @@ class RobotModel:
         :return: (Q, t6, t6_start): the leading k poses accepted, Q (k, 6) and their t6
             (k,); t6_start is prev's theta6.
         """
+        # Poses out of reach overflow to inf/NaN here; the acceptance tests reject those.
+        with np.errstate(all='ignore'):
+            return self._path_block_values(Ts, prev, rate, max_step)
+
+    def _path_block_values(self, Ts, prev, rate, max_step):
         g = self.geometry
         theta_prev = self.q_to_theta(prev)
         shoulder, elbow = self._arm_branch(theta_prev.tolist())
@@ -443,12 +448,11 @@ class RobotModel:
         C = [c0[i] - g.a5 * (ct * u[i] - st * v[i]) for i in range(3)]
         rho = np.hypot(C[0], C[1])
         moved = g.a5 * margin
-        with np.errstate(invalid='ignore'):
-            ok = (moved < rho) & (np.pi - np.arcsin(np.minimum(moved / rho, 1.0)) >= margin)
-            radial = shoulder * rho - g.a1
-            dK = (2.0 * np.hypot(radial, g.d1 - C[2]) * moved + moved * moved) / g.k_div
-            phi_min = np.arccos(np.minimum(1.0, K + dK))
-            phi_max = np.arccos(np.maximum(-1.0, K - dK))
+        ok = (moved < rho) & (np.pi - np.arcsin(np.minimum(moved / rho, 1.0)) >= margin)
+        radial = shoulder * rho - g.a1
+        dK = (2.0 * np.hypot(radial, g.d1 - C[2]) * moved + moved * moved) / g.k_div
+        phi_min = np.arccos(np.minimum(1.0, K + dK))
+        phi_max = np.arccos(np.maximum(-1.0, K - dK))
         ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
         ok &= slope != 0.0
         window = 2.0 * step + 0.02
