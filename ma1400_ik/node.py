@@ -194,12 +194,14 @@ class IKNode(Node):
         start = time.perf_counter()
         try:
             code, message, result, _ = self._solve(msg, self._node_seed())
+            if code == SolveIK.Response.SUCCESS:
+                solution = joint_state_msg(result.q, self._names, msg.header.stamp)
         except Exception as e:          # the node must outlive any message
             code, message, result = SolveIK.Response.NO_SOLUTION, 'internal error: %r' % e, None
         self._record(code, message, time.perf_counter() - start)
         if code == SolveIK.Response.SUCCESS:
             self._last_solution = result.q
-            self._solution_pub.publish(joint_state_msg(result.q, self._names, msg.header.stamp))
+            self._solution_pub.publish(solution)
         else:
             self.get_logger().warning('target not solved (%s): %s'
                                       % (CODE_NAMES.get(code, code), message),

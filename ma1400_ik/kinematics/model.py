@@ -30,6 +30,13 @@ DUPLICATE_TOLERANCE = 1e-7
 LIMIT_SLACK = 1e-9
 #: The warm-start fast path is used only within this distance (rad) of the seed.
 WARM_RADIUS = 0.25
+# The warm certificate (_locally_unique and its batch twin): the separation its bounds prove
+# is 2 step + _CERT_SLACK; the sampled same-branch check looks _SAMPLE_EXTRA further and
+# wants f_b within _LINEAR_TOL of its tangent line at these fractions of its window.
+_CERT_SLACK = 1e-6
+_SAMPLE_EXTRA = 0.02
+_SAMPLE_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
+_LINEAR_TOL = 0.5
 #: ik_path solves blocks of this many poses at once, doubling while the path stays smooth.
 _BLOCK_MIN, _BLOCK_MAX = 8, 256
 
@@ -336,11 +343,8 @@ class RobotModel:
 
     def _arm_branch(self, theta):
         """Shoulder and elbow signs of DH angles (list of 6 floats)."""
-        g = self.geometry
-        t23 = theta[1] + theta[2]
-        radial = g.a1 + g.a2 * math.cos(theta[1]) + g.a3 * math.cos(t23) - g.d4 * math.sin(t23)
-        return (1.0 if radial >= 0.0 else -1.0,
-                1.0 if math.sin(theta[2] + g.beta) >= 0.0 else -1.0)
+        radial, elbow_sin = _arm_measures(self.geometry, theta[1], theta[2], math.cos, math.sin)
+        return 1.0 if radial >= 0.0 else -1.0, 1.0 if elbow_sin >= 0.0 else -1.0
 
     def _ik_local(self, T, seed_q):
         """
@@ -429,10 +433,9 @@ class RobotModel:
         if max_step is not None:
             good &= step <= max_step
         th = self.q_to_theta(q)
-        t23 = th[:, 1] + th[:, 2]
-        radial = g.a1 + g.a2 * np.cos(th[:, 1]) + g.a3 * np.cos(t23) - g.d4 * np.sin(t23)
+        radial, elbow_sin = _arm_measures(g, th[:, 1], th[:, 2], np.cos, np.sin)
         good &= (np.where(radial >= 0.0, 1.0, -1.0) == shoulder)
-        good &= (np.where(np.sin(th[:, 2] + g.beta) >= 0.0, 1.0, -1.0) == elbow)
+        good &= (np.where(elbow_sin >= 0.0, 1.0, -1.0) == elbow)
         pe, oe = pose_errors(self.fk(q), Ts)
         good &= (pe <= self.tolerance) & (oe <= self.tolerance)
         good &= self._locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
@@ -442,7 +445,7 @@ class RobotModel:
     @staticmethod
     def _locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope):
         """:meth:`_locally_unique` for many poses of one branch (numpy); bool (n,)."""
-        margin = 2.0 * step + 1e-6
+        margin = 2.0 * step + _CERT_SLACK
         u, v, w, c0 = pose
         ct, st = np.cos(t6), np.sin(t6)
         C = [c0[i] - g.a5 * (ct * u[i] - st * v[i]) for i in range(3)]
@@ -455,10 +458,9 @@ class RobotModel:
         phi_max = np.arccos(np.maximum(-1.0, K - dK))
         ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
         ok &= slope != 0.0
-        window = 2.0 * step + 0.02
-        x = np.array([-1.0, -0.5, 0.5, 1.0])[:, None] * window
+        x = np.array(_SAMPLE_FRACTIONS)[:, None] * (2.0 * step + _SAMPLE_EXTRA)
         fx = offset_wrist.branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
-        ok &= np.all(np.abs(fx - slope * x) <= 0.5 * np.abs(slope * x), axis=0)
+        ok &= np.all(np.abs(fx - slope * x) <= _LINEAR_TOL * np.abs(slope * x), axis=0)
         return ok
 
     def _residual(self, q, T):
@@ -501,7 +503,7 @@ class RobotModel:
         """
         # 2 step (plus a hair for rounding) is both the theta6 window of the two bounds and
         # the separation they must prove; the sampled same-branch check looks wider.
-        margin = 2.0 * step + 1e-6
+        margin = 2.0 * step + _CERT_SLACK
         ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
         ct, st = math.cos(t6), math.sin(t6)
         Cx = cx - g.a5 * (ct * ux - st * vx)
@@ -519,10 +521,10 @@ class RobotModel:
             return False
         if slope == 0.0:      # the secant's last slope estimate of f_b' at t6
             return False
-        window = 2.0 * step + 0.02
-        for x in (-window, -0.5 * window, 0.5 * window, window):
+        window = 2.0 * step + _SAMPLE_EXTRA
+        for x in (a * window for a in _SAMPLE_FRACTIONS):
             fx = offset_wrist.branch_scalar(g, P, t6 + x, shoulder, elbow)
-            if abs(fx - slope * x) > 0.5 * abs(slope * x):
+            if abs(fx - slope * x) > _LINEAR_TOL * abs(slope * x):
                 return False
         return True
 
@@ -582,6 +584,18 @@ def spherical_guesses(geom, T_base_flange):
     """
     sph = offset_wrist.Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
     return offset_wrist.solve_all(sph, T_base_flange)
+
+
+def _arm_measures(g, theta2, theta3, cos, sin):
+    """
+    Measure the shoulder and elbow branch: their signs are those of the results.
+
+    :return: (radial reach of the wrist centre along x1 (m), sin(theta3 + beta)); ``cos``
+        and ``sin`` are math's (floats) or numpy's (arrays).
+    """
+    t23 = theta2 + theta3
+    return (g.a1 + g.a2 * cos(theta2) + g.a3 * cos(t23) - g.d4 * sin(t23),
+            sin(theta3 + g.beta))
 
 
 def _geometry_of(dh):

@@ -589,17 +589,11 @@ def _abs_branch_values(geom, P, t6):
 
     The same formulas as :func:`branch_scalar`, sharing what the branches have in common.
     """
-    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
-    a5 = geom.a5
-    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
-    rho = math.hypot(Cx, Cy)
+    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
     if rho > 1e-300:
         c1, s1 = Cx / rho, Cy / rho
     else:
         c1, s1 = 1.0, 0.0
-    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
     radial = c1 * z4x + s1 * z4y          # for the front shoulder; the back one negates it
     out = []
     Py = geom.d1 - Cz
@@ -692,6 +686,22 @@ def _as_floats(pose):
     return tuple(float(x) for vec in pose for x in vec.tolist())
 
 
+def _frame5(geom, P, t6):
+    """
+    Compute what every branch shares at ``t6`` (plain Python): x5, centre C, |C_xy|, z4.
+
+    :param P: the 12 floats of :func:`pose_floats`.
+    :return: (x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z).
+    """
+    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
+    a5 = geom.a5
+    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
+    return (x5x, x5y, x5z, Cx, Cy, Cz, math.hypot(Cx, Cy),
+            x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx)
+
+
 def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
     """
     ``f_b(t6)`` for one branch in plain Python; the same formulas as :func:`branch_eval`.
@@ -699,12 +709,7 @@ def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
     :param P: the 12 floats of :func:`pose_floats`.
     :return: f (float); with ``angles``, (f, [theta1..theta6], K) where |K| <= 1 is reachable.
     """
-    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
-    a5 = geom.a5
-    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
-    rho = math.hypot(Cx, Cy)
+    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
     if rho > 1e-300:
         c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
     else:
@@ -719,7 +724,6 @@ def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
     n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
     c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / P2
     s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / P2
-    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
     f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
     if not angles:
         return f
