@@ -67,7 +67,8 @@ def numbers(values, count, what):
 def build_parser():
     common = _Parser(add_help=False)
     common.add_argument('--config', default=argparse.SUPPRESS,
-                        help='parameter file (default: the installed config/ma1400.yaml)')
+                        help='parameter file (default: the installed config/ma1400.yaml; for '
+                        'plot-error, sweep, figures and report the paper arm, wu2015)')
     parser = _Parser(prog='ma1400-ik', description='MA1400 kinematics without ROS.',
                      parents=[common])
     sub = parser.add_subparsers(dest='command', parser_class=_Parser)
@@ -105,7 +106,14 @@ def build_parser():
     return parser
 
 
-def load_model(path):
+#: Commands that reproduce the paper: without --config they use the paper's arm (wu2015).
+PAPER_COMMANDS = ('plot-error', 'sweep', 'figures', 'report')
+
+
+def load_model(path, command=None):
+    """The model of ``--config``, else the paper's arm for the paper's commands, else MA1400."""
+    if path is None and command in PAPER_COMMANDS:
+        return RobotModel.wu2015()
     path = path or default_config()
     if path is None:
         raise InputError('no config/ma1400.yaml found; pass --config')
@@ -201,7 +209,7 @@ def main(argv=None):
             from . import bench
             bench.main([])
             return 0
-        model = load_model(getattr(args, 'config', None))
+        model = load_model(getattr(args, 'config', None), args.command)
         if args.command == 'fk':
             return cmd_fk(model, args)
         if args.command == 'solve':

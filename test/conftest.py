@@ -13,9 +13,10 @@ FK_TOL = 1e-10
 Q_TOL = 1e-9
 
 
-@pytest.fixture(scope='session')
-def model():
-    return RobotModel.ma1400()
+@pytest.fixture(scope='session', params=['ma1400', 'wu2015'])
+def model(request):
+    """Each core test runs on both built-in arms: the real MA1400 and the paper's."""
+    return RobotModel.builtin(request.param)
 
 
 def wrap(x):

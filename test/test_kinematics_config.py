@@ -1,6 +1,7 @@
 """The parameter file and the model's validation: every bad entry is named."""
 
 import math
+import os
 import subprocess
 import sys
 
@@ -10,7 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-CONFIG = 'config/ma1400.yaml'
+CONFIG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config')
+CONFIG = os.path.join(CONFIG_DIR, 'ma1400.yaml')
 
 
 def write(tmp_path, params, node='ma1400_ik'):
@@ -26,19 +28,38 @@ def write(tmp_path, params, node='ma1400_ik'):
     return str(path)
 
 
-def test_shipped_config_is_the_builtin_default():
-    a, b = RobotModel.from_yaml(CONFIG), RobotModel.ma1400()
-    q = np.array([0.3, -0.2, 0.5, 1.0, 0.7, -2.0])
+@pytest.mark.parametrize('name', ['ma1400', 'wu2015'])
+def test_shipped_configs_are_the_builtin_arms(name):
+    a, b = RobotModel.from_yaml(os.path.join(CONFIG_DIR, name + '.yaml')), RobotModel.builtin(name)
+    q = np.random.default_rng(2).uniform(-3.0, 3.0, (50, 6))
     np.testing.assert_allclose(a.fk(q), b.fk(q), atol=1e-15)
     np.testing.assert_allclose(a.qlim, b.qlim, atol=1e-15)
+    np.testing.assert_array_equal(a.joint_sign, b.joint_sign)
+    np.testing.assert_array_equal(a.joint_offset, b.joint_offset)
     assert a.joint_names == b.joint_names == ['joint_1_s', 'joint_2_l', 'joint_3_u',
                                               'joint_4_r', 'joint_5_b', 'joint_6_t']
 
 
-def test_limits_are_the_documented_degrees():
+def test_the_default_is_the_real_ma1400():
     m = RobotModel.ma1400()
-    np.testing.assert_allclose(np.degrees(m.qlim), [[-170, 170], [-90, 155], [-175, 190],
-                                                    [-150, 150], [-45, 180], [-200, 200]])
+    np.testing.assert_array_equal(m.joint_sign, [1, 1, -1, -1, -1, -1])
+    # Reach from axis 2: a2 + sqrt(a3^2 + d4^2) + a1 = 1434 mm, Yaskawa's published figure.
+    a, d = m.dh.a, m.dh.d
+    assert a[0] + a[1] + np.hypot(a[2], d[3]) == pytest.approx(1.434, abs=1e-3)
+
+
+@pytest.mark.parametrize('name, degrees', [
+    # The driver's convention: U relative to L, B from the straight wrist.
+    ('ma1400', [[-170, 170], [-90, 155], [-83, 92], [-150, 150], [-135, 90], [-200, 200]]),
+    ('wu2015', [[-170, 170], [-90, 155], [-175, 190], [-150, 150], [-45, 180], [-200, 200]]),
+])
+def test_limits_are_the_documented_degrees(name, degrees):
+    np.testing.assert_allclose(np.degrees(RobotModel.builtin(name).qlim), degrees)
+
+
+def test_unknown_builtin_is_refused():
+    with pytest.raises(ValueError, match='ur5'):
+        RobotModel.builtin('ur5')
 
 
 def test_wildcard_node_name_is_accepted(tmp_path):

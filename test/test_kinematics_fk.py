@@ -9,25 +9,40 @@ import numpy as np
 import pytest
 
 
-def test_zero_pose_by_hand(model):
+#: Lengths (m) of each built-in arm, written out here from their sources (not read from
+#: the package): a1, a2, a3, a5, d1, d4, d6.
+LENGTHS = {'ma1400': (0.150, 0.614, 0.200, 0.030, 0.450, 0.640, 0.200),
+           'wu2015': (0.150, 0.760, 0.220, 0.045, 0.555, 0.870, 0.185)}
+
+
+@pytest.fixture
+def lengths(model):
+    for name, values in LENGTHS.items():
+        if np.allclose(model.dh.a[[0, 1, 2, 4]], values[:4]):
+            return values
+    raise AssertionError('unknown arm')
+
+
+def test_zero_pose_by_hand(model, lengths):
     # Link 2 vertical (d1 + a2 + a3 high), forearm forward (a1 + d4), the a5 offset up, the
     # flange d6 further forward; tool z forward, tool x up.
+    a1, a2, a3, a5, d1, d4, d6 = lengths
     T = model.fk(np.zeros(6))
-    np.testing.assert_allclose(T[:3, 3], [0.150 + 0.870 + 0.185, 0.0, 0.555 + 0.760 + 0.220
-                                          + 0.045], atol=1e-15)
+    np.testing.assert_allclose(T[:3, 3], [a1 + d4 + d6, 0.0, d1 + a2 + a3 + a5], atol=1e-15)
     np.testing.assert_allclose(T[:3, :3], [[0, 0, 1], [0, -1, 0], [1, 0, 0]], atol=1e-15)
 
 
-def test_joint1_turns_the_arm_about_z(model):
+def test_joint1_turns_the_arm_about_z(model, lengths):
+    a1, a2, a3, a5, d1, d4, d6 = lengths
     T = model.fk([math.pi / 2, 0, 0, 0, 0, 0])
-    np.testing.assert_allclose(T[:3, 3], [0.0, 1.205, 1.58], atol=1e-15)
+    np.testing.assert_allclose(T[:3, 3], [0.0, a1 + d4 + d6, d1 + a2 + a3 + a5], atol=1e-15)
 
 
-def test_joint2_forward_by_90_deg_lays_link_2_flat(model):
+def test_joint2_forward_by_90_deg_lays_link_2_flat(model, lengths):
     # L = +90 deg: link 2 points forward; the forearm then points down.
+    a1, a2, a3, a5, d1, d4, d6 = lengths
     T = model.fk([0, math.pi / 2, 0, 0, 0, 0])
-    np.testing.assert_allclose(T[:3, 3], [0.150 + 0.760 + 0.220 + 0.045, 0.0,
-                                          0.555 - 0.870 - 0.185], atol=1e-15)
+    np.testing.assert_allclose(T[:3, 3], [a1 + a2 + a3 + a5, 0.0, d1 - d4 - d6], atol=1e-15)
 
 
 def test_batch_matches_single(model):
@@ -51,13 +66,14 @@ def test_joint_sign_and_offset_map_onto_dh_angles():
     params['joint_sign'] = [1.0, 1.0, -1.0, 1.0, -1.0, 1.0]
     params['joint_offset'] = [0.0, 0.1, 0.0, 0.0, 0.2, 0.0]
     flipped = RobotModel.from_parameters(params)
-    plain = RobotModel.ma1400()
+    plain = RobotModel.from_parameters(dict(DEFAULTS, joint_sign=[1.0] * 6))
     q = np.array([0.3, 0.4, 0.5, 0.6, 0.7, 0.8])
     q_plain = q * np.array(params['joint_sign']) + np.array(params['joint_offset'])
     np.testing.assert_allclose(flipped.fk(q), plain.fk(q_plain), atol=1e-15)
 
 
-def test_tool_and_base_compose(model):
+def test_tool_and_base_compose():
+    model = RobotModel.ma1400()
     params = dict(DEFAULTS)
     params['tool.xyz'] = [0.01, 0.02, 0.3]
     params['tool.quat_xyzw'] = [0.0, math.sin(0.2), 0.0, math.cos(0.2)]

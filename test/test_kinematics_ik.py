@@ -323,9 +323,14 @@ def test_ik_path_blocks_on_the_weld_path_match_single_solves(model):
     np.testing.assert_allclose(Q, Q_ref, atol=1e-12)
 
 
-def test_results_carry_branch_flags(model):
-    r = model.ik(model.fk(np.array([0.2, 0.3, 0.1, 0.4, 0.5, 0.6])))
-    assert r.branch == {'shoulder': 'front', 'elbow': 'up', 'wrist': 'noflip'}
+def test_results_carry_branch_flags():
+    # 'wrist' is the sign of the DH angle theta5: + on the paper's arm is + on its B, while
+    # the MA1400's B turns the other way (joint_sign -1).
+    q = np.array([0.2, 0.3, 0.1, 0.4, 0.5, 0.6])
+    for name, wrist in (('wu2015', 'noflip'), ('ma1400', 'flip')):
+        model = RobotModel.builtin(name)
+        r = model.ik(model.fk(q))
+        assert r.branch == {'shoulder': 'front', 'elbow': 'up', 'wrist': wrist}, name
 
 
 @pytest.mark.parametrize('x', [1e300, -1e308, 1e30, 50.0])

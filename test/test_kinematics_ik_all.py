@@ -84,9 +84,21 @@ def _pair_gap(S):
     return min(gaps)
 
 
-@pytest.mark.parametrize('q, max_gap_deg', [(CLOSE_PAIR_0_05_DEG, 0.1),
-                                            (CLOSE_PAIR_0_19_DEG, 0.3)])
-def test_close_pairs_in_theta6_are_both_found(model, q, max_gap_deg):
+# Close pairs on the real MA1400 (found by a seeded search over random poses): two
+# solutions, on different branches, whose theta6 differ by about 0.001 and 0.0002 deg.
+MA1400_CLOSE_PAIR_0_001_DEG = [x * DEG for x in (-138.35, 167.8, 27.48, 50.58, 15.76, -132.03)]
+MA1400_CLOSE_PAIR_0_0002_DEG = [x * DEG for x in (-101.37, 75.02, -144.6, 176.32, -103.08,
+                                                  -172.55)]
+
+
+@pytest.mark.parametrize('arm, q, max_gap_deg', [
+    ('wu2015', CLOSE_PAIR_0_05_DEG, 0.1),
+    ('wu2015', CLOSE_PAIR_0_19_DEG, 0.3),
+    ('ma1400', MA1400_CLOSE_PAIR_0_001_DEG, 0.002),
+    ('ma1400', MA1400_CLOSE_PAIR_0_0002_DEG, 0.0004),
+])
+def test_close_pairs_in_theta6_are_both_found(arm, q, max_gap_deg):
+    model = RobotModel.builtin(arm)
     T = model.fk(np.array(q))
     S = model.ik_all(T, within_limits=False)
     assert contains(S, np.array(q))

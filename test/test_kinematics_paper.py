@@ -20,6 +20,13 @@ CASES = {
     'case2_neg_t5_t6': (-67.8, 78.3, -95.6, 47.8, -27.8, -123.4),
 }
 PAPER_MAX_ITERATIONS = 5
+
+
+@pytest.fixture(scope='module')
+def model():
+    """The paper's arm, in the paper's convention: its cases are its DH angles."""
+    return RobotModel.wu2015()
+
 PAPER_ERROR_DEG = 1e-10
 
 
@@ -106,7 +113,7 @@ def test_paper_method_results_are_fk_verified(model):
 
 
 def test_paper_cold_start_without_a_guess_says_so():
-    model = RobotModel.ma1400()
+    model = RobotModel.wu2015()
     q = np.radians([-67.8, 78.3, -95.6, -27.0, 27.8, 123.4])
     r = model.ik(model.fk(q), method='paper')
     assert r.status == 'not_converged' and 'guess' in r.message

@@ -13,7 +13,7 @@ def test_claims_table_matches_the_code():
     begin = text.index('<!-- BEGIN CLAIMS')
     begin = text.index('\n', begin) + 1
     end = text.index('<!-- END CLAIMS -->')
-    assert text[begin:end].strip() == report_table(claims(RobotModel.ma1400())).strip()
+    assert text[begin:end].strip() == report_table(claims(RobotModel.wu2015())).strip()
 
 
 def test_every_figure_the_report_shows_exists():

@@ -10,24 +10,21 @@ import math
 
 import yaml
 
-_D2R = math.pi / 180.0
+from .robots import MA1400
 
-#: Every parameter with its default: the MA1400 (paper's Table I in metres; limits from
-#: public MA1400 models). The order here is the order of the YAML file.
+#: Every parameter with its default: the real MA1400 (``robots.MA1400``, where the sources
+#: are cited). The order here is the order of the YAML file.
 DEFAULTS = {
     'base_frame': 'base_link',
-    'joint_names': ['joint_1_s', 'joint_2_l', 'joint_3_u', 'joint_4_r', 'joint_5_b',
-                    'joint_6_t'],
-    'dh.a': [0.150, 0.760, 0.220, 0.0, 0.045, 0.0],
-    'dh.alpha': [-90 * _D2R, 0.0, -90 * _D2R, 90 * _D2R, -90 * _D2R, 0.0],
-    'dh.d': [0.555, 0.0, 0.0, 0.870, 0.0, 0.185],
-    'dh.theta_offset': [0.0, -90 * _D2R, 0.0, 0.0, 0.0, 0.0],
-    'joint_limits.lower': [-170 * _D2R, -90 * _D2R, -175 * _D2R, -150 * _D2R, -45 * _D2R,
-                           -200 * _D2R],
-    'joint_limits.upper': [170 * _D2R, 155 * _D2R, 190 * _D2R, 150 * _D2R, 180 * _D2R,
-                           200 * _D2R],
-    'joint_sign': [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
-    'joint_offset': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    'joint_names': list(MA1400['joint_names']),
+    'dh.a': list(MA1400['dh.a']),
+    'dh.alpha': list(MA1400['dh.alpha']),
+    'dh.d': list(MA1400['dh.d']),
+    'dh.theta_offset': list(MA1400['dh.theta_offset']),
+    'joint_limits.lower': list(MA1400['joint_limits.lower']),
+    'joint_limits.upper': list(MA1400['joint_limits.upper']),
+    'joint_sign': list(MA1400['joint_sign']),
+    'joint_offset': list(MA1400['joint_offset']),
     'tool.xyz': [0.0, 0.0, 0.0],
     'tool.quat_xyzw': [0.0, 0.0, 0.0, 1.0],
     'base.xyz': [0.0, 0.0, 0.0],

@@ -17,6 +17,7 @@ from . import offset_wrist, paper
 from .config import DEFAULTS, parameters_from_yaml, validate_parameters
 from .dh import DHTable
 from .result import IKResult
+from .robots import BUILTIN
 from .transforms import invert_transform, make_transform, pose_errors, quat_xyzw_to_matrix
 from .transforms import rigid_mask, rigid_problem
 
@@ -102,8 +103,33 @@ class RobotModel:
 
     @classmethod
     def ma1400(cls):
-        """Build the Yaskawa MA1400 with the built-in defaults (the paper's Table I, metres)."""
+        """
+        Build the real Yaskawa MA1400 in its ROS driver's joint convention (the defaults).
+
+        Geometry, limits and convention with their sources: ``robots.MA1400``.
+        """
         return cls.from_parameters(DEFAULTS)
+
+    @classmethod
+    def wu2015(cls):
+        """
+        Build the arm of the 2015 paper (its Table I) in the paper's joint convention.
+
+        The paper's cases, sweeps and figures use it; see ``robots.WU2015``.
+        """
+        return cls.builtin('wu2015')
+
+    @classmethod
+    def builtin(cls, name):
+        """
+        Build a built-in arm by name: 'ma1400' or 'wu2015' (``robots.BUILTIN``).
+
+        :raises ValueError: for another name.
+        """
+        if name not in BUILTIN:
+            raise ValueError('unknown built-in robot %r (known: %s)'
+                             % (name, ', '.join(sorted(BUILTIN))))
+        return cls.from_parameters(dict(BUILTIN[name]))
 
     @classmethod
     def from_yaml(cls, path):
