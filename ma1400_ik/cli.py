@@ -9,6 +9,7 @@
     ma1400-ik figures [--out docs/figures]           (every figure of docs/reproduction.md)
     ma1400-ik report                                 (the table of docs/reproduction.md)
     ma1400-ik bench
+    ma1400-ik urdf [--config F] [-o FILE]            (the URDF of a config, base to tool0)
 
 Exit codes: 0 done, 1 unreachable (or no solution), 2 bad input (one line on stderr).
 Positions in metres, joint values in radians unless ``--deg``; quaternions x, y, z, w.
@@ -23,6 +24,7 @@ import sys
 import numpy as np
 
 from .kinematics import RobotModel
+from .kinematics.config import parameters_from_yaml
 from .kinematics.transforms import make_transform, matrix_to_quat_xyzw, matrix_to_rpy
 from .kinematics.transforms import quat_xyzw_to_matrix, rpy_to_matrix
 
@@ -103,6 +105,9 @@ def build_parser():
     figs.add_argument('--out', default='docs/figures')
     sub.add_parser('report', help='the claims table of docs/reproduction.md')
     sub.add_parser('bench', help='the solver benchmark')
+    urdf = sub.add_parser('urdf', help='the URDF of the config (base_frame to tool0)')
+    urdf.add_argument('--name', default=None, help='robot name (default: the file name)')
+    urdf.add_argument('--output', '-o', default=None, help='write here instead of stdout')
     return parser
 
 
@@ -111,7 +116,7 @@ PAPER_COMMANDS = ('plot-error', 'sweep', 'figures', 'report')
 
 
 def load_model(path, command=None):
-    """The model of ``--config``, else the paper's arm for the paper's commands, else MA1400."""
+    """Load ``--config``; without it the paper's arm for the paper's commands, else MA1400."""
     if path is None and command in PAPER_COMMANDS:
         return RobotModel.wu2015()
     path = path or default_config()
@@ -121,6 +126,27 @@ def load_model(path, command=None):
         return RobotModel.from_yaml(path)
     except ValueError as e:
         raise InputError('invalid config: %s' % e) from None
+
+
+def cmd_urdf(model, args):
+    from .urdf import urdf_text
+    path = getattr(args, 'config', None) or default_config()
+    base_frame, name = 'base_link', args.name
+    if path is not None:
+        base_frame = parameters_from_yaml(path).get('base_frame', base_frame)
+        name = name or os.path.splitext(os.path.basename(path))[0]
+    text = urdf_text(model, robot_name=name or 'ma1400', base_frame=base_frame,
+                     velocity=getattr(model, 'qd_max', None))
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        try:
+            with open(args.output, 'w', encoding='utf-8') as f:
+                f.write(text)
+        except OSError as e:
+            raise InputError('cannot write %s: %s' % (args.output, e.strerror)) from None
+        print(args.output)
+    return 0
 
 
 def cmd_fk(model, args):
@@ -214,6 +240,8 @@ def main(argv=None):
             return cmd_fk(model, args)
         if args.command == 'solve':
             return cmd_solve(model, args)
+        if args.command == 'urdf':
+            return cmd_urdf(model, args)
         from . import figures
         if args.command == 'plot-error':
             if not args.all_cases and args.case is None:

@@ -28,7 +28,7 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from .conversions import joint_state_msg, q_from_joint_state, transform_from_pose_msg
@@ -78,6 +78,9 @@ _DESCRIPTIONS = {
 }
 _RANGES = {'solver.tolerance': (1e-14, 1e-3), 'max_joint_step': (0.0, 2.0 * math.pi)}
 _STANDARD_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+#: joint_states subscription: best effort, keep the newest message only.
+JOINT_STATES_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                              reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 class ConfigurationError(Exception):
@@ -102,11 +105,15 @@ class IKNode(Node):
         self._last_error = ''
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.BEST_EFFORT)
         self._solution_pub = self.create_publisher(JointState, '~/joint_solution', qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(PoseStamped, '~/target_pose', self._on_target, qos)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_states, qos)
+        # Robot feedback: best effort, newest only. MotoROS2 publishes joint_states with the
+        # sensor-data profile (best effort); a reliable subscription would never match it,
+        # while a best-effort one hears reliable publishers too.
+        self.create_subscription(JointState, 'joint_states', self._on_joint_states,
+                                 JOINT_STATES_QOS)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(

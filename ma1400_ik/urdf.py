@@ -55,8 +55,8 @@ def _dh_fixed(a, alpha, d):
 
 
 def _origin(T):
-    xyz = ' '.join(repr(float(v)) for v in T[:3, 3])
-    rpy = ' '.join(repr(float(v)) for v in rpy_of(T[:3, :3]))
+    xyz = ' '.join(repr(float(v) + 0.0) for v in T[:3, 3])       # + 0.0: no '-0.0'
+    rpy = ' '.join(repr(float(v) + 0.0) for v in rpy_of(T[:3, :3]))
     return '<origin xyz="%s" rpy="%s"/>' % (xyz, rpy)
 
 
@@ -67,7 +67,7 @@ def _escape(text):
 
 def urdf_text(model, robot_name='ma1400', base_frame='base_link', velocity=None):
     """
-    The URDF (XML text) of a model's chain from ``base_frame`` to ``tool0``.
+    Write the URDF (XML text) of a model's chain from ``base_frame`` to ``tool0``.
 
     :param model: RobotModel.
     :param robot_name: str, the ``<robot name>``.

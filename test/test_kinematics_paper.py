@@ -24,8 +24,9 @@ PAPER_MAX_ITERATIONS = 5
 
 @pytest.fixture(scope='module')
 def model():
-    """The paper's arm, in the paper's convention: its cases are its DH angles."""
+    """Build the paper's arm in the paper's convention: its cases are its DH angles."""
     return RobotModel.wu2015()
+
 
 PAPER_ERROR_DEG = 1e-10
 
