@@ -24,7 +24,7 @@ import numpy as np
 from .kinematics import RobotModel
 from .kinematics.transforms import matrix_to_quat_xyzw, pose_errors
 
-START_Q = np.array([0.0, 0.35, -0.25, 0.0, 1.2, 0.0])   # rad: a seam in front of the robot
+START_Q = np.array([0.0, 0.35, -0.25, 0.0, -1.2, 0.0])  # rad: torch down, seam in front
 
 
 def seam(model, n_line, n_arc):

@@ -105,7 +105,7 @@ class IKNode(Node):
         self._last_error = ''
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.BEST_EFFORT)
+        qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.RELIABLE)
         self._solution_pub = self.create_publisher(JointState, '~/joint_solution', qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(PoseStamped, '~/target_pose', self._on_target, qos)

@@ -31,7 +31,8 @@ Q_ROBOT = np.array([0.4, 0.6, -0.3, 2.2, 0.8, -1.5])
 
 @pytest.mark.slow
 @pytest.mark.parametrize('reliability', [ReliabilityPolicy.BEST_EFFORT,
-                                         ReliabilityPolicy.RELIABLE], ids=['best_effort', 'reliable'])
+                                         ReliabilityPolicy.RELIABLE],
+                         ids=['best_effort', 'reliable'])
 def test_a_joint_states_publisher_seeds_an_unseeded_call(reliability):
     T = MODEL.fk(Q_ROBOT)
     # Without the joint_states seed the node would not answer Q_ROBOT: the test can fail.
