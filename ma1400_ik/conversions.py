@@ -2,27 +2,56 @@
 Message <-> numpy conversions for the node, with the checks that turn bad data into a reason.
 
 Each ``*_from_msg`` function returns ``(value, None)`` or ``(None, reason)``: a malformed
-message is data, never an exception.
+message is data, never an exception. Strings that come from a message (frame ids, joint
+names) appear in a reason only through :func:`quote`, shortened to :data:`QUOTE_LIMIT`.
 """
 
 import array
+import collections
 import math
 
 import numpy as np
 from sensor_msgs.msg import JointState
 
+from .kinematics.parameters import QUATERNION_NORM_TOLERANCE
 from .kinematics.transforms import pose_matrix
 
-#: A quaternion whose norm differs from 1 by more than this is refused.
-QUATERNION_NORM_TOLERANCE = 1e-6
+#: A string from a message is quoted in logs and replies up to this many characters.
+QUOTE_LIMIT = 64
+#: At most this many strings of a list are quoted.
+QUOTE_COUNT = 6
+
+
+def quote(text, limit=QUOTE_LIMIT):
+    """
+    Quote a user string for a log line or a reply: ``"abc"``, or shortened when long.
+
+    A string longer than ``limit`` characters becomes ``"<first limit>..." (N characters)``;
+    characters that are not printable (newlines, escapes) are written as Python escapes.
+    """
+    text = str(text)
+    head = ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text[:limit])
+    if len(text) <= limit:
+        return '"%s"' % head
+    return '"%s..." (%d characters)' % (head, len(text))
+
+
+def quote_all(texts, limit=QUOTE_LIMIT, count=QUOTE_COUNT):
+    """Quote a list of user strings, comma-separated, the first ``count`` of them."""
+    texts = list(texts)
+    quoted = [quote(t, limit) for t in texts[:count]]
+    if len(texts) > count:
+        quoted.append('... (%d in all)' % len(texts))
+    return ', '.join(quoted)
 
 
 def transform_from_pose_msg(pose):
     """
     ``geometry_msgs/Pose`` -> (T (4, 4) in metres, None) or (None, reason).
 
-    The quaternion (x, y, z, w) must be finite and unit length to 1e-6; it is then
-    renormalised so the rotation is orthonormal to rounding.
+    The quaternion (x, y, z, w) must be finite and unit length to
+    ``QUATERNION_NORM_TOLERANCE``; it is then renormalised so the rotation is orthonormal to
+    rounding.
     """
     p, o = pose.position, pose.orientation
     values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
@@ -56,13 +85,13 @@ def q_from_joint_state(msg, joint_names):
             return None, ('the joint state has %d names but %d positions'
                           % (len(names), len(positions)))
         if len(set(names)) != len(names):
-            dup = sorted({n for n in names if names.count(n) > 1})
-            return None, 'the joint state names %s more than once' % ', '.join(dup)
+            dup = sorted(n for n, k in collections.Counter(names).items() if k > 1)
+            return None, 'the joint state names %s more than once' % quote_all(dup)
         index = {n: i for i, n in enumerate(names)}
         missing = [n for n in joint_names if n not in index]
         if missing:
             return None, ('the joint state lacks joint(s) %s (expected %s)'
-                          % (', '.join(missing), ', '.join(joint_names)))
+                          % (quote_all(missing), quote_all(joint_names)))
         q = np.array([positions[index[n]] for n in joint_names], dtype=float)
     if not np.all(np.isfinite(q)):
         return None, 'the joint state contains NaN or infinite positions'

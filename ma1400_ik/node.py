@@ -8,20 +8,24 @@ Interfaces (relative to the node's namespace):
 - ``~/joint_solution`` (sensor_msgs/JointState, published): header.stamp = the target's.
 - ``joint_states`` (sensor_msgs/JointState, subscribed): the robot's feedback, a seed source.
 - ``~/solve_ik`` (ma1400_ik_interfaces/SolveIK, service): one-shot IK.
-- ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, published about once a second).
+- ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, published about once a second): the
+  solves of the last ``diagnostics.WINDOW`` seconds.
+
+Parameters: every one is declared from ``kinematics.parameters.PARAMETERS`` (default, range,
+choices, read-only unless live, description).
 """
 
-import collections
 import math
 import os
+import re
 import signal
 import sys
+import tempfile
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from ma1400_ik_interfaces.srv import SolveIK
-import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -31,9 +35,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .conversions import joint_state_msg, q_from_joint_state, transform_from_pose_msg
+from .conversions import joint_state_msg, q_from_joint_state, quote, transform_from_pose_msg
+from .diagnostics import SolveWindow
 from .kinematics import RobotModel
-from .kinematics.config import DEFAULTS, validate_parameters
+from .kinematics.parameters import DEFAULTS, PARAMETERS, validate_parameters
 
 #: IKResult.status -> SolveIK error code.
 ERROR_CODES = {
@@ -43,40 +48,19 @@ ERROR_CODES = {
     'no_continuous': SolveIK.Response.NO_CONTINUOUS,
     'invalid_pose': SolveIK.Response.INVALID_POSE,
     'invalid_seed': SolveIK.Response.INVALID_SEED,
-    'not_converged': SolveIK.Response.NO_SOLUTION,
+    'not_converged': SolveIK.Response.NOT_CONVERGED,
 }
 CODE_NAMES = {SolveIK.Response.SUCCESS: 'success', SolveIK.Response.NO_SOLUTION: 'no_solution',
               SolveIK.Response.JOINT_LIMITS: 'joint_limits',
               SolveIK.Response.NO_CONTINUOUS: 'no_continuous',
               SolveIK.Response.INVALID_POSE: 'invalid_pose',
               SolveIK.Response.INVALID_FRAME: 'invalid_frame',
-              SolveIK.Response.INVALID_SEED: 'invalid_seed'}
+              SolveIK.Response.INVALID_SEED: 'invalid_seed',
+              SolveIK.Response.INTERNAL_ERROR: 'internal_error',
+              SolveIK.Response.NOT_CONVERGED: 'not_converged'}
 
 #: Parameters that may change while the node runs; the rest are read-only.
-LIVE_PARAMETERS = ('solver.method', 'solver.tolerance', 'max_joint_step', 'seed_source',
-                   'tool.xyz', 'tool.quat_xyzw', 'base.xyz', 'base.quat_xyzw', 'home')
-_DESCRIPTIONS = {
-    'base_frame': 'frame of the targets and of the DH base (header.frame_id must match or be '
-                  'empty)',
-    'joint_names': 'names of joints 1..6 in the JointState messages',
-    'dh.a': 'DH link lengths a1..a6 (m)', 'dh.alpha': 'DH twists alpha1..alpha6 (rad)',
-    'dh.d': 'DH offsets d1..d6 (m)', 'dh.theta_offset': 'DH joint-angle offsets (rad)',
-    'joint_limits.lower': 'lower joint limits (rad)',
-    'joint_limits.upper': 'upper joint limits (rad)',
-    'joint_sign': 'DH angle = joint_sign * joint + joint_offset + theta_offset (+-1)',
-    'joint_offset': 'controller-to-DH joint offsets (rad)',
-    'tool.xyz': 'tool point in the flange frame (m)',
-    'tool.quat_xyzw': 'tool orientation in the flange frame (x, y, z, w)',
-    'base.xyz': 'DH base frame in base_frame (m)',
-    'base.quat_xyzw': 'DH base orientation in base_frame (x, y, z, w)',
-    'home': 'cold-start reference configuration (rad)',
-    'solver.method': 'robust (default, exact everywhere) or paper',
-    'solver.tolerance': 'FK acceptance of every solution (m and rad)',
-    'max_joint_step': 'refuse a solution moving any joint further from the seed (rad); 0 = off',
-    'seed_source': 'last_solution (default) or joint_states',
-    'qos_depth': 'queue depth of the topics',
-}
-_RANGES = {'solver.tolerance': (1e-14, 1e-3), 'max_joint_step': (0.0, 2.0 * math.pi)}
+LIVE_PARAMETERS = tuple(name for name, spec in PARAMETERS.items() if spec.live)
 _STANDARD_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 
 
@@ -97,9 +81,8 @@ class IKNode(Node):
         self._names = list(self._params['joint_names'])
         self._last_solution = None
         self._robot_state = None
-        self._solve_times = collections.deque(maxlen=2000)
-        self._counts = collections.Counter()
-        self._last_error = ''
+        self._stats = SolveWindow([CODE_NAMES[c] for c in sorted(CODE_NAMES, reverse=True)])
+        self._warned = {}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.RELIABLE)
@@ -110,25 +93,18 @@ class IKNode(Node):
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
-            'ready: %s solver, a5 = %.4g m, base frame "%s", max_joint_step %.3g rad'
+            'ready: %s solver, a5 = %.4g m, base frame %s, max_joint_step %.3g rad'
             % (self._params['solver.method'], self._model.geometry.a5,
-               self._params['base_frame'], self._params['max_joint_step']))
+               quote(self._params['base_frame']), self._params['max_joint_step']))
 
     # ------------------------------------------------------------------------- parameters
 
     def _declare_all(self):
         values = {}
-        for name, default in DEFAULTS.items():
-            descriptor = ParameterDescriptor(description=_DESCRIPTIONS[name],
-                                             read_only=name not in LIVE_PARAMETERS)
-            if name in _RANGES:
-                lo, hi = _RANGES[name]
-                descriptor.floating_point_range = [FloatingPointRange(from_value=lo,
-                                                                      to_value=hi)]
-            if name == 'qos_depth':
-                descriptor.integer_range = [IntegerRange(from_value=1, to_value=1000, step=1)]
+        for name, spec in PARAMETERS.items():
             try:
-                values[name] = self.declare_parameter(name, default, descriptor).value
+                values[name] = self.declare_parameter(name, DEFAULTS[name],
+                                                      parameter_descriptor(spec)).value
             except ParameterException as e:
                 raise ConfigurationError('parameter %s: %s' % (name, e)) from None
             except Exception as e:      # rclpy raises several types for a wrong-typed value
@@ -137,7 +113,7 @@ class IKNode(Node):
         unknown = sorted(set(getattr(self, '_parameter_overrides', {})) - set(DEFAULTS)
                          - set(_STANDARD_PARAMETERS))
         for name in unknown:
-            self.get_logger().warning('ignoring unknown parameter "%s"' % name)
+            self.get_logger().warning('ignoring unknown parameter %s' % quote(name))
         try:
             return validate_parameters({k: _plain(v) for k, v in values.items()})
         except ValueError as e:
@@ -146,9 +122,9 @@ class IKNode(Node):
     def _on_set_parameters(self, parameters):
         candidate = dict(self._params)
         for p in parameters:
-            if p.name not in DEFAULTS:
+            if p.name not in PARAMETERS:
                 return SetParametersResult(successful=False,
-                                           reason='unknown parameter "%s"' % p.name)
+                                           reason='unknown parameter %s' % quote(p.name))
             candidate[p.name] = _plain(p.value)
         try:
             checked = validate_parameters(candidate)
@@ -173,9 +149,9 @@ class IKNode(Node):
         """
         frame = target.header.frame_id
         if frame not in ('', self._params['base_frame']):
-            return (SolveIK.Response.INVALID_FRAME, 'target frame "%s" is not the base frame '
-                    '"%s" (no tf here: send targets in the base frame)'
-                    % (frame, self._params['base_frame']), None, None)
+            return (SolveIK.Response.INVALID_FRAME, 'target frame %s is not the base frame '
+                    '%s (no tf here: send targets in the base frame)'
+                    % (quote(frame), quote(self._params['base_frame'])), None, None)
         T, problem = transform_from_pose_msg(target.pose)
         if problem is not None:
             return SolveIK.Response.INVALID_POSE, 'invalid target: %s' % problem, None, None
@@ -185,10 +161,20 @@ class IKNode(Node):
         return ERROR_CODES[result.status], result.message, result, T
 
     def _record(self, code, message, seconds):
-        self._solve_times.append(seconds)
-        self._counts[code] += 1
-        if code != SolveIK.Response.SUCCESS:
-            self._last_error = '%s: %s' % (CODE_NAMES.get(code, str(code)), message)
+        self._stats.record(CODE_NAMES.get(code, str(code)), seconds, message)
+
+    def _warn(self, key, text, period):
+        """Log a warning at most once per ``period`` s per ``key``; never raises."""
+        now = time.monotonic()
+        if now - self._warned.get(key, -math.inf) < period:
+            return
+        self._warned[key] = now
+        if not self.context.ok():
+            return                      # shutting down: the logger may be gone
+        try:
+            self.get_logger().warning(text)
+        except Exception:               # a logger torn down mid-shutdown must not raise
+            pass
 
     def _on_target(self, msg):
         start = time.perf_counter()
@@ -197,26 +183,27 @@ class IKNode(Node):
             if code == SolveIK.Response.SUCCESS:
                 solution = joint_state_msg(result.q, self._names, msg.header.stamp)
         except Exception as e:          # the node must outlive any message
-            code, message, result = SolveIK.Response.NO_SOLUTION, 'internal error: %r' % e, None
-        self._record(code, message, time.perf_counter() - start)
-        if code == SolveIK.Response.SUCCESS:
-            self._last_solution = result.q
-            self._solution_pub.publish(solution)
-        else:
-            self.get_logger().warning('target not solved (%s): %s'
-                                      % (CODE_NAMES.get(code, code), message),
-                                      throttle_duration_sec=1.0)
+            code, message, result = SolveIK.Response.INTERNAL_ERROR, _internal_error(e), None
+        try:
+            self._record(code, message, time.perf_counter() - start)
+            if code == SolveIK.Response.SUCCESS:
+                self._last_solution = result.q
+                self._solution_pub.publish(solution)
+            else:
+                self._warn('target', 'target not solved (%s): %s'
+                           % (CODE_NAMES.get(code, code), message), 1.0)
+        except Exception as e:          # e.g. publishing while the context shuts down
+            self._warn('target', 'target not answered: %s' % _internal_error(e), 1.0)
 
     def _on_joint_states(self, msg):
         try:
             q, problem = q_from_joint_state(msg, self._names)
         except Exception as e:          # the node must outlive any message
-            q, problem = None, 'internal error: %r' % (e,)
+            q, problem = None, _internal_error(e)
         if problem is None:
             self._robot_state = q
         else:
-            self.get_logger().warning('ignoring joint_states: %s' % problem,
-                                      throttle_duration_sec=5.0)
+            self._warn('joint_states', 'ignoring joint_states: %s' % problem, 5.0)
 
     def _on_solve_ik(self, request, response):
         start = time.perf_counter()
@@ -224,8 +211,8 @@ class IKNode(Node):
             self._fill_response(request, response)
         except Exception as e:          # never let an exception end spin()
             response.success = False
-            response.error_code = SolveIK.Response.NO_SOLUTION
-            response.message = 'internal error: %r' % (e,)
+            response.error_code = SolveIK.Response.INTERNAL_ERROR
+            response.message = _internal_error(e)
         self._record(response.error_code, response.message, time.perf_counter() - start)
         return response
 
@@ -259,23 +246,43 @@ class IKNode(Node):
     # ------------------------------------------------------------------------- diagnostics
 
     def _publish_diagnostics(self):
-        status = DiagnosticStatus(name='ma1400_ik: solver', hardware_id='ma1400')
-        solves = sum(self._counts.values())
-        failures = solves - self._counts[SolveIK.Response.SUCCESS]
-        status.level = DiagnosticStatus.OK if failures == 0 else DiagnosticStatus.WARN
-        status.message = '%d solves, %d failures' % (solves, failures)
-        times = np.array(self._solve_times) * 1e6
-        values = [('solves', solves), ('failures', failures)]
-        values += [('failures.' + CODE_NAMES[c], self._counts[c]) for c in sorted(CODE_NAMES)
-                   if c != SolveIK.Response.SUCCESS]
-        if times.size:
-            values += [('solve_time_p50_us', '%.1f' % np.percentile(times, 50)),
-                       ('solve_time_p99_us', '%.1f' % np.percentile(times, 99))]
-        values.append(('last_error', self._last_error))
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._diag_pub.publish(msg)
+        try:
+            msg = DiagnosticArray(status=[self._stats.status('ma1400_ik: solver', 'ma1400')])
+            msg.header.stamp = self.get_clock().now().to_msg()
+            self._diag_pub.publish(msg)
+        except Exception as e:          # e.g. a timer firing while the context shuts down
+            self._warn('diagnostics', 'diagnostics not published: %s' % _internal_error(e), 5.0)
+
+
+def parameter_descriptor(spec):
+    """
+    Build the ``ParameterDescriptor`` of one ``kinematics.parameters.ParameterSpec``.
+
+    Description, read-only unless live, the range (floating-point or integer) and, in
+    ``additional_constraints``, the length and the choices.
+    """
+    descriptor = ParameterDescriptor(description=spec.description, read_only=not spec.live)
+    constraints = []
+    if spec.length is not None:
+        constraints.append('exactly %d entries' % spec.length)
+    if spec.choices is not None:
+        constraints.append('one of: %s' % ', '.join(spec.choices))
+    descriptor.additional_constraints = '; '.join(constraints)
+    if spec.bounds is not None:
+        lo, hi = spec.bounds
+        if spec.kind == 'integer':
+            descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+        else:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
+    return descriptor
+
+
+def _internal_error(e):
+    """One line for an unexpected exception: its type and its message, shortened."""
+    text = str(e).splitlines()[0] if str(e) else ''
+    if len(text) > 200:
+        text = text[:200] + '...'
+    return 'internal error: %s: %s' % (type(e).__name__, text)
 
 
 def _plain(value):
@@ -302,19 +309,41 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def init_quietly(args=None):
+    """
+    Call ``rclpy.init(args=args)``; on failure return rcl's reason in one line, else None.
+
+    rcl checks the arguments and reads every ``--params-file`` itself. It reports a missing,
+    unreadable or malformed file as the exception and also as a console line of its own;
+    that line is held back so the caller can say it once. Whatever rcl writes during an
+    init that succeeds is passed on to stderr unchanged.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            rclpy.init(args=args)
+            problem = None
+        except Exception as e:
+            problem = str(e)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        if problem is None:
+            held.seek(0)
+            os.write(2, held.read())
+            return None
+    # 'failed to initialize rcl: <reason>, at <file>:<line>, at ...' -> '<reason>'
+    problem = re.sub(r', at \S+:\d+', '', problem.replace('failed to initialize rcl: ', ''))
+    return ' '.join(problem.split()) or 'rclpy.init failed'
+
+
 def main(args=None):
     """Entry point of ``ros2 run ma1400_ik ik_node``."""
-    argv = sys.argv if args is None else args
-    for i, arg in enumerate(argv[:-1]):
-        # rcl reports an unreadable parameter file in several lines; say it in one.
-        if arg == '--params-file' and not os.access(argv[i + 1], os.R_OK):
-            print('ma1400_ik: cannot read parameter file %s' % argv[i + 1], file=sys.stderr)
-            return 2
-    try:
-        rclpy.init(args=args)
-    except Exception as e:              # e.g. a parameter file rcl itself cannot parse
-        print('ma1400_ik: invalid arguments or parameter file: %s' % str(e).splitlines()[0],
-              file=sys.stderr)
+    problem = init_quietly(args)
+    if problem is not None:             # e.g. a parameter file rcl cannot read or parse
+        print('ma1400_ik: invalid arguments or parameter file: %s' % problem, file=sys.stderr)
         return 2
     node = None
     code = 0

@@ -1,102 +1,14 @@
 """
-The robot/solver parameters: names, defaults, validation and the YAML parameter file.
+The YAML parameter file of the node, read into the flat dict of dotted names.
 
-One set of dotted names serves both sides: ``config/ma1400.yaml`` holds them under
-``ma1400_ik: ros__parameters:`` (nested), the node declares them as ROS parameters, and
-``RobotModel.from_parameters`` takes them as a flat dict. SI units: metres and radians.
+``config/ma1400.yaml`` holds the parameters under ``ma1400_ik: ros__parameters:`` (nested).
+What the names mean, their defaults and their rules live in :mod:`.parameters`; the names
+``DEFAULTS`` and ``validate_parameters`` are re-exported here for existing importers.
 """
-
-import math
 
 import yaml
 
-_D2R = math.pi / 180.0
-
-#: Every parameter with its default: the MA1400 (paper's Table I in metres; limits from
-#: public MA1400 models). The order here is the order of the YAML file.
-DEFAULTS = {
-    'base_frame': 'base_link',
-    'joint_names': ['joint_1_s', 'joint_2_l', 'joint_3_u', 'joint_4_r', 'joint_5_b',
-                    'joint_6_t'],
-    'dh.a': [0.150, 0.760, 0.220, 0.0, 0.045, 0.0],
-    'dh.alpha': [-90 * _D2R, 0.0, -90 * _D2R, 90 * _D2R, -90 * _D2R, 0.0],
-    'dh.d': [0.555, 0.0, 0.0, 0.870, 0.0, 0.185],
-    'dh.theta_offset': [0.0, -90 * _D2R, 0.0, 0.0, 0.0, 0.0],
-    'joint_limits.lower': [-170 * _D2R, -90 * _D2R, -175 * _D2R, -150 * _D2R, -45 * _D2R,
-                           -200 * _D2R],
-    'joint_limits.upper': [170 * _D2R, 155 * _D2R, 190 * _D2R, 150 * _D2R, 180 * _D2R,
-                           200 * _D2R],
-    'joint_sign': [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
-    'joint_offset': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    'tool.xyz': [0.0, 0.0, 0.0],
-    'tool.quat_xyzw': [0.0, 0.0, 0.0, 1.0],
-    'base.xyz': [0.0, 0.0, 0.0],
-    'base.quat_xyzw': [0.0, 0.0, 0.0, 1.0],
-    'home': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    'solver.method': 'robust',
-    'solver.tolerance': 1e-10,
-    'max_joint_step': 0.5,
-    'seed_source': 'last_solution',
-    'qos_depth': 50,
-}
-
-#: Length of each array parameter.
-_LENGTHS = {'joint_names': 6, 'dh.a': 6, 'dh.alpha': 6, 'dh.d': 6, 'dh.theta_offset': 6,
-            'joint_limits.lower': 6, 'joint_limits.upper': 6, 'joint_sign': 6,
-            'joint_offset': 6, 'tool.xyz': 3, 'tool.quat_xyzw': 4, 'base.xyz': 3,
-            'base.quat_xyzw': 4, 'home': 6}
-_CHOICES = {'solver.method': ('robust', 'paper'),
-            'seed_source': ('last_solution', 'joint_states')}
-
-
-def validate_parameters(params):
-    """
-    Check a flat dict of parameters and fill in defaults.
-
-    :param params: dict of dotted names to values (lists, floats, ints, strings).
-    :return: a new dict with every name of :data:`DEFAULTS`.
-    :raises ValueError: naming the first wrong entry (unknown name, type, length, range).
-    """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError('unknown parameter %r (known: %s)' % (unknown[0], ', '.join(DEFAULTS)))
-    out = {}
-    for name, default in DEFAULTS.items():
-        value = params.get(name, default)
-        if isinstance(default, list):
-            value = _array(name, value, str if name == 'joint_names' else float)
-        elif isinstance(default, str):
-            if not isinstance(value, str):
-                raise ValueError('parameter %r must be a string, got %r' % (name, value))
-            if name in _CHOICES and value not in _CHOICES[name]:
-                raise ValueError('parameter %r must be one of %s, got %r'
-                                 % (name, ', '.join(_CHOICES[name]), value))
-        elif isinstance(default, bool) or isinstance(default, int):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError('parameter %r must be a positive integer, got %r'
-                                 % (name, value))
-        else:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
-                raise ValueError('parameter %r must be a finite number, got %r' % (name, value))
-            value = float(value)
-        out[name] = value
-    if not 0.0 < out['solver.tolerance'] <= 1e-3:
-        raise ValueError('parameter solver.tolerance must be in (0, 1e-3], got %r'
-                         % out['solver.tolerance'])
-    if out['max_joint_step'] < 0.0:
-        raise ValueError('parameter max_joint_step must be >= 0 (0 = no limit), got %r'
-                         % out['max_joint_step'])
-    for name in ('tool.quat_xyzw', 'base.quat_xyzw'):
-        norm = math.sqrt(sum(c * c for c in out[name]))
-        if abs(norm - 1.0) > 1e-6:
-            raise ValueError('parameter %s must be a unit quaternion (x, y, z, w), got norm %.6g'
-                             % (name, norm))
-    for j, (lo, hi) in enumerate(zip(out['joint_limits.lower'], out['joint_limits.upper'])):
-        if lo > hi:
-            raise ValueError('joint limits of %s have lower %.6g > upper %.6g rad'
-                             % (out['joint_names'][j], lo, hi))
-    return out
+from .parameters import DEFAULTS, validate_parameters  # noqa: F401 (re-exported)
 
 
 def parameters_from_yaml(path, node_name='ma1400_ik'):
@@ -137,21 +49,3 @@ def _flatten(tree, prefix, out):
             _flatten(value, name + '.', out)
         else:
             out[name] = value
-
-
-def _array(name, value, kind):
-    want = _LENGTHS[name]
-    if not isinstance(value, (list, tuple)) or len(value) != want:
-        raise ValueError('parameter %r must be a list of %d %s, got %r'
-                         % (name, want, 'strings' if kind is str else 'numbers', value))
-    out = []
-    for v in value:
-        if kind is str:
-            if not isinstance(v, str) or not v:
-                raise ValueError('parameter %r must hold non-empty strings, got %r' % (name, v))
-            out.append(v)
-        else:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError('parameter %r must hold finite numbers, got %r' % (name, v))
-            out.append(float(v))
-    return out

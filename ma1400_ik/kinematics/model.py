@@ -14,8 +14,9 @@ import math
 import numpy as np
 
 from . import offset_wrist, paper
-from .config import DEFAULTS, parameters_from_yaml, validate_parameters
+from .config import parameters_from_yaml
 from .dh import DHTable
+from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
 from .result import IKResult
 from .transforms import invert_transform, make_transform, pose_errors, quat_xyzw_to_matrix
 from .transforms import rigid_mask, rigid_problem
@@ -23,7 +24,7 @@ from .transforms import rigid_mask, rigid_problem
 TWO_PI = 2.0 * math.pi
 #: Default FK acceptance: a solution is returned only when its residual is below this,
 #: in metres (position) and in radians (orientation).
-DEFAULT_TOLERANCE = 1e-10
+DEFAULT_TOLERANCE = PARAMETERS['solver.tolerance'].default
 #: Two solutions closer than this (rad, every joint) are the same solution.
 DUPLICATE_TOLERANCE = 1e-7
 #: Limits are widened by this much (rad) so a solution exactly on a limit is kept.
@@ -89,9 +90,7 @@ class RobotModel:
         self._plain = (np.array_equal(self.T_flange_tool, np.eye(4))
                        and np.array_equal(self.T_base_dh, np.eye(4)))
         self.home = _vector('home', np.zeros(6) if home is None else home)
-        if not 0.0 < tolerance <= 1e-3:
-            raise ValueError('tolerance must be in (0, 1e-3], got %r' % (tolerance,))
-        self.tolerance = float(tolerance)
+        self.tolerance = check_value(PARAMETERS['solver.tolerance'], tolerance)
         self._theta_shift = self.joint_offset + self.dh.theta_offset
         self._sign_list = self.joint_sign.tolist()
         self._shift_list = self._theta_shift.tolist()
@@ -119,7 +118,7 @@ class RobotModel:
         """
         Build from a flat dict of dotted parameter names (the ROS parameters of the node).
 
-        Missing entries take the defaults; see ``config.DEFAULTS`` for the names.
+        Missing entries take the defaults; see ``parameters.PARAMETERS`` for the names.
         """
         p = validate_parameters(params)
         dh = DHTable(p['dh.a'], p['dh.alpha'], p['dh.d'], p['dh.theta_offset'])
