@@ -1,9 +1,10 @@
 """
 Solve statistics over a sliding time window, and the node's diagnostics status built on them.
 
-Counts cover the last :data:`WINDOW` seconds only, so one bad target raises the status to
-WARN and the status returns to OK once that target has left the window. The clock is
-injectable (``clock=``, seconds, monotonic) so tests move time without sleeping.
+Counts cover the last :data:`WINDOW` seconds only (a solve exactly ``WINDOW`` old has left),
+so one bad target raises the status to WARN and the status returns to OK once that target
+has left the window. The clock is injectable (``clock=``, seconds, monotonic) so tests move
+time without sleeping.
 """
 
 import collections

@@ -1,16 +1,19 @@
 """The parameter file and the model's validation: every bad entry is named."""
 
 import math
+import os
 import subprocess
 import sys
 
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.config import DEFAULTS, parameters_from_yaml
+from ma1400_ik.kinematics.config import parameters_from_yaml
+from ma1400_ik.kinematics.parameters import DEFAULTS
 import numpy as np
 import pytest
 import yaml
 
-CONFIG = 'config/ma1400.yaml'
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
+                      'ma1400.yaml')
 
 
 def write(tmp_path, params, node='ma1400_ik'):
@@ -57,8 +60,15 @@ def test_wildcard_node_name_is_accepted(tmp_path):
     ('tool.quat_xyzw', [0.0, 0.0, 0.0, 2.0], 'unit quaternion'),
     ('solver.method', 'newton', 'solver.method'),
     ('solver.tolerance', 'tight', 'solver.tolerance'),
+    ('solver.tolerance', 0.0, 'solver.tolerance'),
+    ('solver.tolerance', 1e-15, 'solver.tolerance'),
+    ('solver.tolerance', 2e-3, 'solver.tolerance'),
     ('max_joint_step', -1.0, 'max_joint_step'),
+    ('max_joint_step', 7.0, 'max_joint_step'),
     ('qos_depth', 0, 'qos_depth'),
+    ('qos_depth', 1001, 'qos_depth'),
+    ('qos_depth', 5.0, 'qos_depth'),
+    ('base_frame', 3.0, 'base_frame'),
     ('dh.d', [0.555, 0.0, 0.0, 'x', 0.0, 0.185], 'dh.d'),
     ('unknown_key', 1.0, 'unknown parameter'),
 ])
@@ -79,6 +89,12 @@ def test_missing_or_malformed_files_are_named(tmp_path):
     other.write_text('some_node:\n  ros__parameters:\n    qos_depth: 3\n')
     with pytest.raises(ValueError, match='ros__parameters'):
         RobotModel.from_yaml(str(other))
+
+
+def test_errors_quote_long_values_shortened(tmp_path):
+    with pytest.raises(ValueError, match='seed_source') as e:
+        RobotModel.from_yaml(write(tmp_path, {'seed_source': 'x' * 100000}))
+    assert len(str(e.value)) < 300
 
 
 def test_every_default_has_the_type_ros_needs():

@@ -1,7 +1,8 @@
 """
 The node in-process: a private rclpy context, injected parameters, a client node beside it.
 
-One test per SolveIK error code, the streaming topic, seed sources, live parameters.
+One test per SolveIK error code, the streaming topic, seed sources, live parameters, and
+the callbacks surviving a shutdown.
 """
 
 import math
@@ -11,13 +12,16 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
-from ma1400_ik.node import ConfigurationError, IKNode
+from ma1400_ik.kinematics.parameters import PARAMETERS
+from ma1400_ik.node import CODE_NAMES, ConfigurationError, ERROR_CODES, IKNode
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
 MODEL = RobotModel.ma1400()
@@ -50,9 +54,11 @@ class Harness:
         self.state_pub = self.client.create_publisher(JointState, '/joint_states', 10)
         assert self.srv.wait_for_service(timeout_sec=5.0)
         # Topics too must be matched both ways before a test publishes.
+        solution_pub = next(p for p in self.node.publishers
+                            if p.topic_name == '/ma1400_ik/joint_solution')
         assert self.spin_until(lambda: self.target_pub.get_subscription_count() > 0
                                and self.state_pub.get_subscription_count() > 0
-                               and self.node._solution_pub.get_subscription_count() > 0)
+                               and solution_pub.get_subscription_count() > 0)
 
     def call(self, target, seed=None, all_solutions=False):
         req = SolveIK.Request(target=target, all_solutions=all_solutions)
@@ -62,6 +68,12 @@ class Harness:
         self.executor.spin_until_future_complete(future, timeout_sec=10.0)
         assert future.done(), 'no answer from solve_ik'
         return future.result()
+
+    def diagnostic_values(self):
+        """The key/values of the latest diagnostics status received, or {}."""
+        if not self.diagnostics:
+            return {}
+        return {kv.key: kv.value for kv in self.diagnostics[-1].status[0].values}
 
     def spin_until(self, predicate, timeout=5.0):
         end = self.node.get_clock().now().nanoseconds + timeout * 1e9
@@ -81,6 +93,15 @@ def harness():
     h = Harness()
     yield h
     h.close()
+
+
+def node_parameters(node):
+    """The node's current parameters (public API) as the flat dict of the core."""
+    values = {}
+    for p in node.get_parameters(list(PARAMETERS)):
+        v = p.value
+        values[p.name] = v if isinstance(v, (str, int, float)) else list(v)
+    return values
 
 
 def pose_stamped(T, frame='base_link'):
@@ -229,12 +250,10 @@ def test_seed_source_joint_states():
         # Without robot feedback and without a solution: cold start (no step limit).
         assert h.call(pose_stamped(T)).success
         h.state_pub.publish(joint_state(Q0 + 0.5))
-        assert h.spin_until(lambda: h.node._robot_state is not None)
-        # The robot is 0.5 rad away: with joint_states seeding, max_joint_step refuses.
-        assert h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS
+        # The robot is 0.5 rad away: once the node has its state, max_joint_step refuses.
+        assert h.spin_until(lambda: h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS)
         h.state_pub.publish(joint_state(Q0 + 0.03))
-        assert h.spin_until(lambda: np.allclose(h.node._robot_state, Q0 + 0.03))
-        assert h.call(pose_stamped(T)).success
+        assert h.spin_until(lambda: h.call(pose_stamped(T)).success)
     finally:
         h.close()
 
@@ -244,8 +263,8 @@ def test_last_solution_falls_back_to_joint_states():
     try:
         T = MODEL.fk(Q0)
         h.state_pub.publish(joint_state(Q0 + 0.5))
-        assert h.spin_until(lambda: h.node._robot_state is not None)
-        assert h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS   # seeded by the robot
+        # Cold (no step limit) until the robot's state arrives, then seeded by the robot.
+        assert h.spin_until(lambda: h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS)
         h.target_pub.publish(pose_stamped(MODEL.fk(Q0 + 0.45)))
         assert h.spin_until(lambda: len(h.received) == 1)               # a solution now
         r = h.call(pose_stamped(MODEL.fk(Q0 + 0.5)))
@@ -257,7 +276,7 @@ def test_last_solution_falls_back_to_joint_states():
 def test_live_parameter_changes_are_validated(harness):
     node = harness.node
     ok = node.set_parameters([Parameter('max_joint_step', value=1.0)])[0]
-    assert ok.successful and node._params['max_joint_step'] == 1.0
+    assert ok.successful and node.get_parameter('max_joint_step').value == 1.0
     bad = node.set_parameters([Parameter('tool.quat_xyzw', value=[0.0, 0.0, 0.0, 2.0])])[0]
     assert not bad.successful and 'unit quaternion' in bad.reason
     out_of_range = node.set_parameters([Parameter('solver.tolerance', value=1.0)])[0]
@@ -273,7 +292,7 @@ def test_live_parameter_changes_are_validated(harness):
 def test_tool_change_applies_to_the_next_solve(harness):
     node = harness.node
     assert node.set_parameters([Parameter('tool.xyz', value=[0.0, 0.0, 0.2])])[0].successful
-    tooled = RobotModel.from_parameters(dict(node._params))
+    tooled = RobotModel.from_parameters(node_parameters(node))
     T = tooled.fk(Q0)
     r = harness.call(pose_stamped(T), seed=joint_state(Q0))
     assert r.success
@@ -306,6 +325,141 @@ def test_diagnostics_report_solves_and_times(harness):
 
 def test_every_core_status_has_an_error_code():
     from ma1400_ik.kinematics import STATUSES
-    from ma1400_ik.node import ERROR_CODES
     assert sorted(ERROR_CODES) == sorted(STATUSES)
     assert ERROR_CODES['invalid_seed'] == R.INVALID_SEED
+    assert ERROR_CODES['not_converged'] == R.NOT_CONVERGED
+    # Only an unreachable pose is NO_SOLUTION.
+    assert [s for s, c in ERROR_CODES.items() if c == R.NO_SOLUTION] == ['unreachable']
+
+
+def test_every_code_of_the_service_has_a_distinct_name():
+    codes = {name: getattr(R, name) for name in dir(R)
+             if name.isupper() and isinstance(getattr(R, name), int)}
+    assert 'INTERNAL_ERROR' in codes and 'NOT_CONVERGED' in codes
+    assert len(set(codes.values())) == len(codes)
+    assert {CODE_NAMES[c] for c in codes.values()} == {n.lower() for n in codes}
+
+
+def test_an_exception_inside_a_solve_is_internal_error(harness, monkeypatch):
+    def broken_ik(self, T, seed=None, method='robust', max_step=None):
+        raise RuntimeError('injected fault in the solver')
+
+    monkeypatch.setattr(RobotModel, 'ik', broken_ik)
+    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0))
+    assert not r.success and r.error_code == R.INTERNAL_ERROR
+    assert 'RuntimeError' in r.message and 'injected fault in the solver' in r.message
+    # The topic path fails the same way and publishes nothing: two internal errors counted.
+    harness.target_pub.publish(pose_stamped(MODEL.fk(Q0)))
+    assert harness.spin_until(
+        lambda: harness.diagnostic_values().get('failures.internal_error') == '2', timeout=4.0)
+    assert harness.received == []
+    monkeypatch.undo()
+    assert harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0)).success
+
+
+def test_paper_method_not_converging_is_not_converged():
+    # theta5 = 0 exactly: the paper's eqs. (12)-(13) divide by sin(theta5).
+    q = np.array([0.787, 0.412, 0.222, 0.990, 0.0, 1.377])
+    T = MODEL.fk(q)
+    assert MODEL.ik(T, seed=q, method='paper').status == 'not_converged'      # the premise
+    h = Harness(**{'solver.method': 'paper'})
+    try:
+        r = h.call(pose_stamped(T), seed=joint_state(q))
+        assert not r.success and r.error_code == R.NOT_CONVERGED
+        assert 'paper' in r.message and 'robust' in r.message
+        # The same pose is reachable: the robust method solves it.
+        assert h.node.set_parameters([Parameter('solver.method', value='robust')])[0].successful
+        r = h.call(pose_stamped(T), seed=joint_state(q))
+        assert r.success
+        assert_solution_reaches(r.solution, T)
+    finally:
+        h.close()
+
+
+def test_a_huge_frame_id_is_quoted_truncated(harness):
+    frame = 'f' * 100000
+    r = harness.call(pose_stamped(MODEL.fk(Q0), frame=frame))
+    assert r.error_code == R.INVALID_FRAME
+    assert len(r.message) < 300 and '"%s..."' % ('f' * 64) in r.message
+    assert '100000 characters' in r.message
+
+
+def test_huge_joint_names_in_a_seed_are_quoted_truncated(harness):
+    seed = JointState(name=['j' * 100000] + NAMES[1:], position=[0.0] * 6)
+    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    assert r.error_code == R.INVALID_SEED and len(r.message) < 600
+    many = JointState(name=['x'] * 5000 + NAMES, position=[0.0] * 5006)
+    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=many)
+    assert r.error_code == R.INVALID_SEED and '"x"' in r.message and len(r.message) < 600
+
+
+def test_diagnostics_warn_after_a_failure_and_name_the_window(harness):
+    harness.call(pose_stamped(MODEL.fk(Q0), frame='elsewhere'))
+    assert harness.spin_until(lambda: harness.diagnostic_values().get('failures') == '1',
+                              timeout=4.0)
+    status = harness.diagnostics[-1].status[0]
+    assert status.level == status.WARN and 'in the last' in status.message
+    values = harness.diagnostic_values()
+    assert float(values['window_s']) > 0.0 and values['failures.invalid_frame'] == '1'
+    assert values['last_error'].startswith('invalid_frame')
+
+
+def bad_messages():
+    """A message for each subscription that makes its callback warn."""
+    target = pose_stamped(MODEL.fk(Q0))
+    target.pose.position.x = math.nan
+    return {'/ma1400_ik/target_pose': target,
+            '/joint_states': JointState(position=[0.0] * 3)}
+
+
+def run_every_callback(node):
+    """Call every subscription, timer and service callback of the node (public API)."""
+    messages = bad_messages()
+    for sub in node.subscriptions:
+        sub.callback(messages[sub.topic_name])
+    good = pose_stamped(MODEL.fk(Q0))
+    for sub in node.subscriptions:
+        if sub.topic_name == '/ma1400_ik/target_pose':
+            sub.callback(good)
+    for timer in node.timers:
+        timer.callback()
+    responses = []
+    for srv in node.services:
+        if srv.srv_type is SolveIK:
+            request = SolveIK.Request(target=pose_stamped(MODEL.fk(Q0), frame='elsewhere'))
+            responses.append(srv.callback(request, SolveIK.Response()))
+    return responses
+
+
+def test_no_callback_raises_after_shutdown():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = IKNode(context=context)
+    rclpy.shutdown(context=context)
+    try:
+        responses = run_every_callback(node)      # must not raise
+        assert [r.error_code for r in responses] == [R.INVALID_FRAME]
+    finally:
+        node.destroy_node()
+
+
+def test_no_callback_raises_when_logging_and_publishing_fail(monkeypatch):
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = IKNode(context=context)
+    calls = []
+
+    def failing(self, *args, **kwargs):
+        calls.append(args)
+        raise RuntimeError('context is invalid')
+
+    try:
+        monkeypatch.setattr(RcutilsLogger, 'warning', failing)
+        monkeypatch.setattr(Publisher, 'publish', failing)
+        responses = run_every_callback(node)      # must not raise
+        assert calls                               # the failures were reached
+        assert [r.error_code for r in responses] == [R.INVALID_FRAME]
+    finally:
+        monkeypatch.undo()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
