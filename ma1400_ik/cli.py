@@ -23,6 +23,7 @@ import sys
 import numpy as np
 
 from .kinematics import RobotModel
+from .kinematics.parameters import QUATERNION_NORM_TOLERANCE
 from .kinematics.transforms import make_transform, matrix_to_quat_xyzw, matrix_to_rpy
 from .kinematics.transforms import quat_xyzw_to_matrix, rpy_to_matrix
 
@@ -140,7 +141,7 @@ def cmd_solve(model, args):
         values = numbers(args.pose, 7, 'solve (X Y Z QX QY QZ QW)')
         xyz, quat = values[:3], values[3:]
         norm = float(np.linalg.norm(quat))
-        if abs(norm - 1.0) > 1e-6:
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise InputError('the quaternion must have unit length, got norm %.9g' % norm)
         R = quat_xyzw_to_matrix(quat / norm)
     T = make_transform(xyz, R)

@@ -1,6 +1,6 @@
 """The message conversions' reasons quote user strings shortened (frame ids, joint names)."""
 
-from ma1400_ik.conversions import q_from_joint_state, quote, QUOTE_LIMIT, quote_all
+from ma1400_ik.conversions import q_from_joint_state, quote, quote_all, QUOTE_LIMIT
 from ma1400_ik.conversions import QUATERNION_NORM_TOLERANCE
 from ma1400_ik.kinematics import parameters
 from sensor_msgs.msg import JointState

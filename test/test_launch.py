@@ -23,7 +23,7 @@ def parse(path):
 
 
 def node_actions(tree):
-    """The keyword arguments of every ``Node(...)`` call, as {name: ast node}."""
+    """Return the keyword arguments of every ``Node(...)`` call, as {name: ast node}."""
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
              and getattr(n.func, 'id', getattr(n.func, 'attr', None)) == 'Node']
     return [{k.arg: k.value for k in call.keywords} for call in calls]
@@ -35,7 +35,7 @@ def strings(tree):
 
 
 def console_scripts():
-    """Executable name -> entry point, from setup.py's console_scripts."""
+    """Map each executable name to its entry point, from setup.py's console_scripts."""
     tree = parse(os.path.join(ROOT, 'setup.py'))
     scripts = {}
     for s in strings(tree):

@@ -11,8 +11,8 @@ from conftest import FK_TOL
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
 from ma1400_ik.kinematics.parameters import PARAMETERS
+from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
 from ma1400_ik.node import CODE_NAMES, ConfigurationError, ERROR_CODES, IKNode
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
@@ -70,7 +70,7 @@ class Harness:
         return future.result()
 
     def diagnostic_values(self):
-        """The key/values of the latest diagnostics status received, or {}."""
+        """Return the key/values of the latest diagnostics status received, or {}."""
         if not self.diagnostics:
             return {}
         return {kv.key: kv.value for kv in self.diagnostics[-1].status[0].values}
@@ -96,7 +96,7 @@ def harness():
 
 
 def node_parameters(node):
-    """The node's current parameters (public API) as the flat dict of the core."""
+    """Read the node's current parameters (public API) into the flat dict of the core."""
     values = {}
     for p in node.get_parameters(list(PARAMETERS)):
         v = p.value
@@ -405,7 +405,7 @@ def test_diagnostics_warn_after_a_failure_and_name_the_window(harness):
 
 
 def bad_messages():
-    """A message for each subscription that makes its callback warn."""
+    """Make a message for each subscription that makes its callback warn."""
     target = pose_stamped(MODEL.fk(Q0))
     target.pose.position.x = math.nan
     return {'/ma1400_ik/target_pose': target,

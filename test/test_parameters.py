@@ -43,7 +43,7 @@ def node(context):
 
 
 def outside(spec):
-    """A value just below and one just above the range of a bounded parameter."""
+    """Return a value just below and one just above the range of a bounded parameter."""
     lo, hi = spec.bounds
     if spec.kind == 'integer':
         return [lo - 1, hi + 1]
