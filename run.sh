@@ -7,6 +7,8 @@
 #   ./run.sh test    set up, then run the whole test suite (what CI runs)
 #   ./run.sh bench   set up, then print the solver and node benchmarks
 #   ./run.sh stress  set up, then the long reliability runs (fuzz, flood, 10-minute soak)
+# bench and stress run the developer tools of tools/ (not installed); for a shorter run, call
+# one directly in the set-up shell, e.g. python tools/stress.py soak --seconds 30.
 #   ./run.sh setup   set up only
 set -eo pipefail
 cd "$(dirname "$0")"
@@ -52,12 +54,12 @@ case "${1:-}" in
                 && sha256sum < requirements-bench.txt > .venv/.bench.sha \
                 || echo "[bench] peers not installed: comparing without them"
         fi
-        python -m ma1400_ik.bench
-        exec python -m ma1400_ik.bench_node ;;
+        python tools/bench.py
+        exec python tools/bench_node.py ;;
     stress)
         setup
-        python -m ma1400_ik.stress fuzz --count 10000
-        python -m ma1400_ik.stress flood --rate 2000 --seconds 30
-        exec python -m ma1400_ik.stress soak --seconds 600 ;;
+        python tools/stress.py fuzz --count 10000
+        python tools/stress.py flood --rate 2000 --seconds 30
+        exec python tools/stress.py soak --seconds 600 ;;
     *) echo "usage: ./run.sh demo | test | bench | stress | setup" >&2; exit 2 ;;
 esac

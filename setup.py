@@ -27,7 +27,6 @@ setup(
             'ik_node = ma1400_ik.node:main',
             'ma1400-ik = ma1400_ik.cli:main',
             'ma1400-ik-demo = ma1400_ik.demo:main',
-            'ma1400-ik-bench = ma1400_ik.bench:main',
         ],
     },
 )

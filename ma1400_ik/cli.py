@@ -8,7 +8,6 @@
     ma1400-ik sweep --joint theta1|theta4|theta6|theta5 [--case 1|2] [--guess a5zero|near]
     ma1400-ik figures [--out docs/figures]           (every figure of docs/reproduction.md)
     ma1400-ik report                                 (the table of docs/reproduction.md)
-    ma1400-ik bench
 
 Exit codes: 0 done, 1 unreachable (or no solution), 2 bad input (one line on stderr).
 Positions in metres, joint values in radians unless ``--deg``; quaternions x, y, z, w.
@@ -22,6 +21,7 @@ import sys
 
 import numpy as np
 
+from .client import default_config
 from .kinematics import RobotModel
 from .kinematics.transforms import make_transform, matrix_to_quat_xyzw, matrix_to_rpy
 from .kinematics.transforms import quat_xyzw_to_matrix, rpy_to_matrix
@@ -34,18 +34,6 @@ class InputError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise InputError(message)
-
-
-def default_config():
-    """Find config/ma1400.yaml (beside the package in a checkout, else installed)."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    candidates = [os.path.join(here, '..', 'config', 'ma1400.yaml')]
-    candidates += [os.path.join(p, 'share', 'ma1400_ik', 'config', 'ma1400.yaml')
-                   for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    for path in candidates:
-        if os.path.exists(path):
-            return os.path.normpath(path)
-    return None
 
 
 def numbers(values, count, what):
@@ -101,7 +89,6 @@ def build_parser():
     figs = sub.add_parser('figures', help='every figure of docs/reproduction.md')
     figs.add_argument('--out', default='docs/figures')
     sub.add_parser('report', help='the claims table of docs/reproduction.md')
-    sub.add_parser('bench', help='the solver benchmark')
     return parser
 
 
@@ -195,18 +182,14 @@ def main(argv=None):
     try:
         args = build_parser().parse_args(argv)
         if args.command is None:
-            raise InputError('a command is required: fk, solve, plot-error, sweep, figures, '
-                             'report or bench')
-        if args.command == 'bench':
-            from . import bench
-            bench.main([])
-            return 0
+            raise InputError('a command is required: fk, solve, plot-error, sweep, figures '
+                             'or report')
         model = load_model(getattr(args, 'config', None))
         if args.command == 'fk':
             return cmd_fk(model, args)
         if args.command == 'solve':
             return cmd_solve(model, args)
-        from . import figures
+        from .paper_reproduction import figures
         if args.command == 'plot-error':
             if not args.all_cases and args.case is None:
                 raise InputError('plot-error needs --case N or --all-cases')
@@ -220,7 +203,7 @@ def main(argv=None):
             for path in figures.all_figures(model, args.out, progress_printer):
                 print(path)
         elif args.command == 'report':
-            from .reproduce import claims, report_table
+            from .paper_reproduction.reproduce import claims, report_table
             print(report_table(claims(model, progress_printer('report'))))
         return 0
     except InputError as e:

@@ -17,12 +17,12 @@ import random
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 
+from .client import default_config, find_executable, pose_msg, SOLVE_SERVICE, Streamer
 from .kinematics import RobotModel
-from .kinematics.transforms import matrix_to_quat_xyzw, pose_errors
+from .kinematics.transforms import pose_errors
 
 START_Q = np.array([0.0, 0.35, -0.25, 0.0, 1.2, 0.0])   # rad: a seam in front of the robot
 
@@ -41,27 +41,6 @@ def seam(model, n_line, n_arc):
     return Ts
 
 
-def find_executable():
-    """Find the installed ik_node through AMENT_PREFIX_PATH, as ``ros2 run`` would."""
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        exe = os.path.join(prefix, 'lib', 'ma1400_ik', 'ik_node')
-        if os.access(exe, os.X_OK):
-            return exe
-    raise SystemExit('ik_node is not installed: run ./run.sh demo (it builds the workspace)')
-
-
-def default_config():
-    here = os.path.dirname(os.path.abspath(__file__))
-    for path in (os.path.join(here, '..', 'config', 'ma1400.yaml'),):
-        if os.path.exists(path):
-            return os.path.normpath(path)
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        path = os.path.join(prefix, 'share', 'ma1400_ik', 'config', 'ma1400.yaml')
-        if os.path.exists(path):
-            return path
-    raise SystemExit('no config/ma1400.yaml found; pass --config')
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--config', default=None, help='node parameter file')
@@ -69,6 +48,8 @@ def main(argv=None):
     parser.add_argument('--seconds', type=float, default=4.0, help='length of the seam')
     args = parser.parse_args(argv)
     config = args.config or default_config()
+    if config is None:
+        raise SystemExit('no config/ma1400.yaml found; pass --config')
     model = RobotModel.from_yaml(config)
     n = max(2, int(args.rate * args.seconds))
     Ts = seam(model, n // 2, n - n // 2)
@@ -93,51 +74,25 @@ def main(argv=None):
 def stream(model, Ts, rate):
     """Send every pose at ``rate`` Hz, collect the answers, call the service; a report."""
     import rclpy
-    from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
 
     rclpy.init()
     client = Node('ma1400_ik_demo_client')
-    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-    sent, answers = {}, {}
-
-    seen = []
-
-    def on_solution(msg):
-        seen.append(1)
-        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if key in sent:
-            answers[sent[key][0]] = (time.perf_counter() - sent[key][1], np.array(msg.position))
-
-    sub = client.create_subscription(JointState, '/ma1400_ik/joint_solution', on_solution,
-                                     qos)
-    srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+    streamer = Streamer(client, lambda t: rclpy.spin_once(client, timeout_sec=t),
+                        [pose_msg(T) for T in Ts])
+    srv = client.create_client(SolveIK, SOLVE_SERVICE)
     try:
         if not srv.wait_for_service(timeout_sec=20.0):
             return 'the node did not come up within 20 s'
-        messages = [pose_msg(PoseStamped, T) for T in Ts]
         # One answered target before streaming, or the first answers can be lost.
-        wait_for_round_trip(lambda t: rclpy.spin_once(client, timeout_sec=t), pub, sub,
-                            messages[0], lambda: len(seen) > 0)
-        period = 1.0 / rate
-        t_next = time.perf_counter()
-        for i, msg in enumerate(messages):
-            while time.perf_counter() < t_next:
-                rclpy.spin_once(client, timeout_sec=max(0.0, t_next - time.perf_counter()))
-            msg.header.stamp = client.get_clock().now().to_msg()
-            sent[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = (i, time.perf_counter())
-            pub.publish(msg)
-            t_next += period
-        deadline = time.monotonic() + 2.0
-        while len(answers) < len(messages) and time.monotonic() < deadline:
-            rclpy.spin_once(client, timeout_sec=0.05)
+        streamer.connect()
+        sent = streamer.run(rate, len(Ts))
+        answers = {i: (streamer.got[i][0] - streamer.sent[i], np.array(streamer.got[i][1]))
+                   for i in streamer.answered(sent)}
         # The node's seed is now the end of the seam: ask for every solution there.
         request = SolveIK.Request(all_solutions=True)
-        request.target = messages[-1]
+        request.target = streamer.messages[-1]
         future = srv.call_async(request)
         rclpy.spin_until_future_complete(client, future, timeout_sec=10.0)
         response = future.result()
@@ -145,45 +100,6 @@ def stream(model, Ts, rate):
         client.destroy_node()
         rclpy.try_shutdown()
     return format_report(model, Ts, answers, response)
-
-
-def wait_for_round_trip(spin_once, pub, sub, msg, answered, timeout=10.0):
-    """
-    Publish ``msg`` every 50 ms until ``answered()`` holds; return whether it did in time.
-
-    Each end of a topic matches the other on its own schedule: the client can see the
-    node's publisher before that publisher has matched the client's subscription, and a
-    solution published in between is lost (reliable, but volatile). Matched counts on the
-    client side are therefore not enough; one target answered end to end is. ``msg`` should
-    be the stream's first target (the node is seeded by it); its stamp is set to 1 s.
-
-    :param spin_once: callable(timeout_s) spinning the client once.
-    """
-    deadline = time.monotonic() + timeout
-    while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
-            and time.monotonic() < deadline:
-        spin_once(0.05)
-    stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-    msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 0
-    try:
-        while not answered() and time.monotonic() < deadline:
-            pub.publish(msg)
-            end = time.monotonic() + 0.05
-            while not answered() and time.monotonic() < end:
-                spin_once(0.01)
-    finally:
-        msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
-    return answered()
-
-
-def pose_msg(PoseStamped, T):
-    msg = PoseStamped()
-    msg.header.frame_id = 'base_link'
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in T[:3, 3])
-    qx, qy, qz, qw = matrix_to_quat_xyzw(T[:3, :3])
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
-    return msg
 
 
 def format_report(model, Ts, answers, response):

@@ -3,7 +3,7 @@
 import os
 
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.reproduce import claims, report_table
+from ma1400_ik.paper_reproduction.reproduce import claims, report_table
 
 DOC = os.path.join(os.path.dirname(__file__), '..', 'docs', 'reproduction.md')
 

@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from .kinematics import offset_wrist, paper
-from .kinematics.model import paper_initial_guess
+from ..kinematics import offset_wrist, paper
+from ..kinematics.model import paper_initial_guess
 
 #: The paper's ten cases (theta1..theta6, deg). OCR lost some signs; these are the readings
 #: used here (both readings of the ambiguous ones are tested in test_kinematics_paper.py).
@@ -155,7 +155,7 @@ def claims(model, progress=None):
     :return: list of (claim, paper, ours_paper_method, ours_default) strings.
     """
     rows = [curves_claim(model)]
-    worst_it, worst_err, missing, worst_default = 0, 0.0, 0, 0.0
+    worst_it, worst_err, missing, worst_default, poses = 0, 0.0, 0, 0.0, 0
     for case in (1, 2):
         for joint in ('theta1', 'theta4', 'theta6'):
             s = sweep(model, joint, case, 'a5zero', progress=progress)
@@ -163,12 +163,13 @@ def claims(model, progress=None):
             worst_it = max(worst_it, int(np.nanmax(s['paper_iterations'])))
             worst_err = max(worst_err, float(np.nanmax(s['paper_error_deg'][ok])))
             missing += int(s['guess_missing'].sum())
+            poses += len(s['values_deg'])
             worst_default = max(worst_default, float(np.max(s['default_error_deg'])))
     rows.append(('theta1, theta4, theta6 swept -179..179 deg in cases 1 and 2, a5 = 0 guess',
                  'converges in <= 5 iterations, error < 1e-10 deg',
-                 'at most %d iterations, worst error %.1e deg (%d of 2148 poses have no '
+                 'at most %d iterations, worst error %.1e deg (%d of %d poses have no '
                  'a5 = 0 guess: its wrist centre is out of reach)'
-                 % (worst_it, worst_err, missing),
+                 % (worst_it, worst_err, missing, poses),
                  'worst error %.1e deg' % worst_default))
     values = np.round(np.arange(-120.0, 120.05, 0.1), 1)
     s = sweep(model, 'theta5', 1, 'a5zero', values_deg=values, progress=progress)

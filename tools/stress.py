@@ -9,103 +9,25 @@ Reliability runs against the real ``ik_node`` over DDS: fuzz, flood and soak.
 - ``soak``: a long 250 Hz stream plus 10 Hz service calls; reports losses, unanswered calls,
   latency per minute and the node's resident memory growth.
 
-``python -m ma1400_ik.stress fuzz|flood|soak [...]`` prints figures; the test suite runs
-short versions of each and asserts the invariants (never the timings).
+``python tools/stress.py fuzz|flood|soak [...]`` (in a built, sourced workspace) prints figures;
+the test suite runs short versions of each and asserts the invariants (never the timings).
 """
 
 import argparse
 import math
 import os
 import random
-import signal
 import subprocess
 import sys
 import time
 
+from harness import NodeUnderTest, seam_targets
+from ma1400_ik.client import default_config, matrix_of_pose, pose_msg
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 
-from .demo import find_executable, pose_msg, wait_for_round_trip
-from .kinematics import RobotModel
-from .kinematics.transforms import pose_errors
-
-CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
-                      'ma1400.yaml')
 FK_TOL = 1e-10
-
-
-class NodeUnderTest:
-    """The installed ik_node in its own process, and a client node in this one."""
-
-    def __init__(self, config=CONFIG, start_node=True, client_name='stress_client'):
-        import rclpy
-        from ma1400_ik_interfaces.srv import SolveIK
-        from .node import make_executor
-        self.proc = None
-        if start_node:
-            self.proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file',
-                                          config], stdout=subprocess.DEVNULL,
-                                         stderr=subprocess.PIPE, text=True)
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
-        self.client = rclpy.create_node(client_name, context=self.context)
-        self.executor = make_executor(self.context)      # what the node spins
-        self.executor.add_node(self.client)
-        self.srv = self.client.create_client(SolveIK, '/ma1400_ik/solve_ik')
-        if not self.srv.wait_for_service(timeout_sec=30.0):
-            raise RuntimeError('ik_node did not come up')
-
-    def call(self, request, timeout=10.0):
-        """One service call; returns (response or None, seconds)."""
-        t = time.perf_counter()
-        future = self.srv.call_async(request)
-        end = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return (future.result() if future.done() else None), time.perf_counter() - t
-
-    def alive(self):
-        return self.proc is not None and self.proc.poll() is None
-
-    def rss_mb(self):
-        """Resident memory of the node process (MB), from /proc."""
-        with open('/proc/%d/status' % self.proc.pid) as f:
-            for line in f:
-                if line.startswith('VmRSS:'):
-                    return int(line.split()[1]) / 1024.0
-        return float('nan')
-
-    def set_parameters(self, params):
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-        if not hasattr(self, '_params_client'):
-            self._params_client = self.client.create_client(
-                SetParameters, '/ma1400_ik/set_parameters')
-            self._params_client.wait_for_service(timeout_sec=10.0)
-        request = SetParameters.Request(
-            parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in params.items()])
-        future = self._params_client.call_async(request)
-        end = time.monotonic() + 10.0
-        while not future.done() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return future.result()
-
-    def stop(self, sig=signal.SIGINT):
-        """Stop the node with ``sig``; returns (exit code, stderr)."""
-        import rclpy
-        self.executor.shutdown()
-        self.client.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        if self.proc is None:
-            return 0, ''
-        if self.alive():
-            self.proc.send_signal(sig)
-        try:
-            _, err = self.proc.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            _, err = self.proc.communicate()
-            return 'killed', err
-        return self.proc.returncode, err
 
 
 # ------------------------------------------------------------------------------ fuzz
@@ -122,7 +44,7 @@ def fuzz_request(model, rng):
     R = SolveIK.Response
     lo, hi = model.qlim[:, 0], model.qlim[:, 1]
     q = lo + (hi - lo) * rng.uniform(size=6)
-    request = SolveIK.Request(target=pose_msg(PoseStamped, model.fk(q)),
+    request = SolveIK.Request(target=pose_msg(model.fk(q)),
                               all_solutions=bool(rng.uniform() < 0.2))
     kind = rng.choice(['valid', 'valid_seed', 'far_seed', 'unreachable', 'huge', 'nan_pose',
                        'zero_quat', 'nonunit_quat', 'frame', 'seed_names', 'seed_length',
@@ -170,18 +92,13 @@ def fuzz_request(model, rng):
         return request, R.INVALID_SEED, kind
     elif kind == 'empty':
         request = SolveIK.Request()
-    T, _ = _pose_matrix(request.target.pose)
+    T = matrix_of_pose(request.target)
     step = 0.5 if seed is not None else None
     result = model.ik(T, seed=seed, max_step=step)
     codes = {'success': R.SUCCESS, 'unreachable': R.NO_SOLUTION,
              'joint_limits': R.JOINT_LIMITS, 'no_continuous': R.NO_CONTINUOUS,
              'invalid_pose': R.INVALID_POSE, 'not_converged': R.NO_SOLUTION}
     return request, codes[result.status], kind
-
-
-def _pose_matrix(pose):
-    from .conversions import transform_from_pose_msg
-    return transform_from_pose_msg(pose)
 
 
 def fuzz(node, model, count, seed=7, progress=None):
@@ -216,7 +133,7 @@ def fuzz(node, model, count, seed=7, progress=None):
             stats['failures'].append((i, kind, 'success flag disagrees with the code'))
         if response.success:
             stats['successes'] += 1
-            T, _ = _pose_matrix(request.target.pose)
+            T = matrix_of_pose(request.target)
             names = list(response.solution.name)
             q = np.array([response.solution.position[names.index(n)]
                           for n in model.joint_names])
@@ -231,76 +148,35 @@ def fuzz(node, model, count, seed=7, progress=None):
 
 # ------------------------------------------------------------------------------ streams
 
-class Streamer:
-    """Publishes targets along a back-and-forth seam and collects the solutions."""
+def seam_stream(node, model):
+    """
+    Return a connected streamer of the back-and-forth seam on ``node``'s client, and its poses.
 
-    def __init__(self, node, model):
-        from geometry_msgs.msg import PoseStamped
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import JointState
-        from .demo import seam
-        Ts = seam(model, 500, 500)
-        self.Ts = np.concatenate([Ts, Ts[::-1]])
-        self.msgs = [pose_msg(PoseStamped, T) for T in self.Ts]
-        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.node, self.model = node, model
-        self.sent, self.got = {}, {}
-        self.answers = 0
-        sub = node.client.create_subscription(JointState, '/ma1400_ik/joint_solution',
-                                              self._on_solution, qos)
-        self.pub = node.client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-        if not wait_for_round_trip(lambda t: node.executor.spin_once(timeout_sec=t), self.pub,
-                                   sub, self.msgs[0], lambda: self.answers > 0):
-            raise RuntimeError('no target was answered within 10 s')
-        self.index = 0
+    :return: (ma1400_ik.client.Streamer, Ts (2000, 4, 4), metres).
+    """
+    Ts = seam_targets(model)
+    return node.streamer(Ts), Ts
 
-    def _on_solution(self, msg):
-        self.answers += 1
-        key = msg.header.stamp.nanosec + 1000000000 * msg.header.stamp.sec
-        if key in self.sent:
-            self.got[key] = (time.perf_counter(), np.array(msg.position))
 
-    def publish_next(self):
-        i = self.index
-        msg = self.msgs[i % len(self.msgs)]
-        msg.header.stamp.sec, msg.header.stamp.nanosec = 100 + i // 1000000000, i % 1000000000
-        self.sent[i + 100 * 1000000000] = (time.perf_counter(), i % len(self.msgs))
-        self.pub.publish(msg)
-        self.index += 1
+def check_stream(s, Ts, model, indices=None):
+    """
+    FK-verify every solution received; the continuity of the solutions in publish order.
 
-    def run(self, rate, seconds, every=None):
-        """Stream at ``rate`` Hz; ``every`` = (period_s, callback) runs between targets."""
-        period = 1.0 / rate
-        t_next = t_other = time.perf_counter()
-        end = t_next + seconds
-        while time.perf_counter() < end:
-            now = time.perf_counter()
-            if now >= t_next:
-                self.publish_next()
-                t_next += period
-            elif every is not None and now >= t_other:
-                every[1]()
-                t_other += every[0]
-            else:
-                self.node.executor.spin_once(timeout_sec=min(t_next - now, 0.001))
-        end = time.monotonic() + 2.0
-        while len(self.got) < len(self.sent) and time.monotonic() < end:
-            self.node.executor.spin_once(timeout_sec=0.05)
-
-    def check(self):
-        """FK-verify every received solution; continuity in arrival order."""
-        keys = sorted(self.got)
-        worst = 0.0
-        for k in keys:
-            q = self.got[k][1]
-            T = self.Ts[self.sent[k][1]]
-            pe, oe = pose_errors(self.model.fk(q), T)
-            worst = max(worst, float(pe), float(oe))
-        Q = np.array([self.got[k][1] for k in keys])
-        jump = float(np.max(np.abs(np.diff(Q, axis=0)))) if len(Q) > 1 else 0.0
-        rtt = np.array([(self.got[k][0] - self.sent[k][0]) * 1e3 for k in keys])
-        return {'sent': len(self.sent), 'received': len(keys), 'worst_fk': worst,
-                'largest_step': jump, 'rtt_ms': rtt}
+    :param s: ma1400_ik.client.Streamer.
+    :param Ts: ndarray (M, 4, 4), metres: its poses.
+    :param indices: the targets to check (every one published by default).
+    :return: dict: sent, received, worst_fk (m or rad), largest_step (rad), rtt_ms ndarray.
+    """
+    indices = range(s.index) if indices is None else indices
+    keys = s.answered(indices)
+    Q = s.positions(keys)
+    worst = 0.0
+    if keys:
+        pe, oe = pose_errors(model.fk(Q), Ts[[i % len(Ts) for i in keys]])
+        worst = max(float(pe.max()), float(oe.max()))
+    jump = float(np.max(np.abs(np.diff(Q, axis=0)))) if len(Q) > 1 else 0.0
+    return {'sent': len(indices), 'received': len(keys), 'worst_fk': worst,
+            'largest_step': jump, 'rtt_ms': s.round_trips_ms(keys)}
 
 
 def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0):
@@ -311,8 +187,8 @@ def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0)
     stream's own client, busy with 2 kHz of traffic, does not slow down the calls it measures.
     """
     import json
-    s = Streamer(node, model)
-    caller = subprocess.Popen([sys.executable, '-m', 'ma1400_ik.stress', 'caller',
+    s, Ts = seam_stream(node, model)
+    caller = subprocess.Popen([sys.executable, os.path.abspath(__file__), 'caller',
                                '--seconds', str(seconds + 1.0),
                                '--period', str(service_period)],
                               stdout=subprocess.PIPE, text=True)
@@ -328,10 +204,10 @@ def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0)
             changes[0] += 1
             t_params[0] = time.perf_counter()
 
-    s.run(rate, seconds, every=(0.01, between))
+    s.run(rate, int(rate * seconds), every=(0.01, between), max_seconds=seconds)
     out_caller, _ = caller.communicate(timeout=60)
     calls = json.loads(out_caller.strip().splitlines()[-1])
-    out = s.check()
+    out = check_stream(s, Ts, model)
     out.update(service_ms=np.array(calls['ms']['seeded'] + calls['ms']['unseeded']),
                service_ms_by_kind={k: np.array(v) for k, v in calls['ms'].items()},
                unanswered=calls['unanswered'], parameter_changes=changes[0])
@@ -347,13 +223,12 @@ def caller_main(seconds, period):
     (the node's seed, the stream's last solution: a full enumeration, then NO_CONTINUOUS).
     """
     import json
-    from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
     from sensor_msgs.msg import JointState
-    model = RobotModel.from_yaml(CONFIG)
+    model = RobotModel.from_yaml(default_config())
     node = NodeUnderTest(start_node=False, client_name='stress_caller')
     q = np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5])
-    target = pose_msg(PoseStamped, model.fk(q))
+    target = pose_msg(model.fk(q))
     requests = {'unseeded': SolveIK.Request(target=target),
                 'seeded': SolveIK.Request(target=target, seed=JointState(
                     name=model.joint_names, position=[float(v) for v in q + 0.01]))}
@@ -380,8 +255,8 @@ def caller_main(seconds, period):
 def soak(node, model, seconds, rate=250.0, service_rate=10.0, report=None):
     """Stream for long with service calls; report per-window figures and memory growth."""
     from ma1400_ik_interfaces.srv import SolveIK
-    s = Streamer(node, model)
-    request = SolveIK.Request(target=s.msgs[0])
+    s, Ts = seam_stream(node, model)
+    request = SolveIK.Request(target=s.messages[0])
     unanswered = [0]
     calls = [0]
 
@@ -395,18 +270,17 @@ def soak(node, model, seconds, rate=250.0, service_rate=10.0, report=None):
     window = min(60.0, seconds)
     done = 0.0
     while done < seconds - 1e-9:
-        n_before = len(s.sent)
         span = min(window, seconds - done)
-        s.run(rate, span, every=(1.0 / service_rate, between))
+        sent = s.run(rate, int(rate * span), every=(1.0 / service_rate, between),
+                     max_seconds=span)
         done += span
         rss.append(node.rss_mb())
-        keys = sorted(k for k in list(s.sent)[n_before:] if k in s.got)
-        rtt = np.array([(s.got[k][0] - s.sent[k][0]) * 1e3 for k in keys])
+        rtt = s.round_trips_ms(sent)
         windows.append((done, np.percentile(rtt, 50), np.percentile(rtt, 99)))
         if report is not None:
             report('  t = %5.0f s: round trip p50 %.2f ms, p99 %.2f ms, node RSS %.1f MB'
                    % (done, windows[-1][1], windows[-1][2], rss[-1]))
-    out = s.check()
+    out = check_stream(s, Ts, model)
     out.update(unanswered=unanswered[0], calls=calls[0], rss_mb=rss, windows=windows)
     return out
 
@@ -424,7 +298,7 @@ def main(argv=None):
     if args.run == 'caller':
         caller_main(args.seconds or 10.0, args.period)
         return 0
-    model = RobotModel.from_yaml(CONFIG)
+    model = RobotModel.from_yaml(default_config())
     node = NodeUnderTest()
     try:
         if args.run == 'fuzz':

@@ -5,17 +5,18 @@ Per call means per pose: each pose's fastest of three passes over all poses (see
 
 Prints ours beside Robotics Toolbox's compiled Levenberg-Marquardt (``ETS.ik_LM``) and
 ``ssik`` (analytic, general 6R) on the same poses when those packages are installed
-(``pip install -r requirements-bench.txt``). Run: ``python -m ma1400_ik.bench``.
+(``pip install -r requirements-bench.txt``). Run: ``python tools/bench.py`` in a built, sourced
+workspace (``./run.sh bench`` does it all).
 """
 
 import argparse
+import sys
 import time
 
+from ma1400_ik.demo import seam
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
-
-from .demo import seam
-from .kinematics import RobotModel
-from .kinematics.transforms import pose_errors
 
 
 PASSES = 3
@@ -83,6 +84,7 @@ def main(argv=None):
 
     compare_rtb(model, Ts, Q, seeds, warm, cold)
     compare_ssik(model, Ts, counts, every)
+    return 0
 
 
 def compare_rtb(model, Ts, Q, seeds, warm, cold):
@@ -122,4 +124,4 @@ def compare_ssik(model, Ts, counts, every):
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

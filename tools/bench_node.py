@@ -1,0 +1,132 @@
+"""
+Benchmark of the running node over DDS, beside a do-nothing rclpy echo node as the baseline.
+
+Each node runs in its own process; this process streams targets at 1 kHz and at 250 Hz
+and measures the round trip (publish -> JointState received), losses, and sequential
+``solve_ik`` calls per second. Run: ``python tools/bench_node.py`` in a built, sourced
+workspace (``./run.sh bench`` does it all). ``--echo`` runs the echo node itself (the
+benchmark starts it so).
+"""
+
+import argparse
+import os
+import random
+import sys
+import time
+
+from harness import NodeUnderTest, seam_targets
+from ma1400_ik.client import default_config, find_executable, matrix_of_pose
+from ma1400_ik.client import SOLUTION_TOPIC, TARGET_TOPIC
+from ma1400_ik.kinematics import RobotModel
+import numpy as np
+
+#: The echo node's name: not the real node's, so the two are never confused in the graph.
+ECHO_NODE = 'ma1400_ik_echo'
+
+
+def echo_main():
+    """Run a do-nothing node with the same topics and executor: PoseStamped in, JointState out."""
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from ma1400_ik.node import make_executor
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    rclpy.init()
+    node = rclpy.create_node(ECHO_NODE)
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(JointState, SOLUTION_TOPIC, qos)
+    names = ['joint_%d' % i for i in range(6)]
+
+    def on_target(msg):
+        out = JointState()
+        out.header.stamp = msg.header.stamp
+        out.name = names
+        out.position = [0.0] * 6
+        pub.publish(out)
+
+    node.create_subscription(PoseStamped, TARGET_TOPIC, on_target, qos)
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def measure(label, cmd, Ts, runs, service_calls, model):
+    """
+    Start the node ``cmd``, stream ``Ts`` (cyclically) for each (rate_hz, seconds) of ``runs``.
+
+    :return: (list of (rate, seconds, sent, answered, rtt_ms ndarray), calls per second or
+        None).
+    """
+    from ma1400_ik_interfaces.srv import SolveIK
+    from sensor_msgs.msg import JointState
+
+    node = NodeUnderTest(command=cmd, client_name='bench_client', service=service_calls > 0)
+    results = []
+    try:
+        s = node.streamer(Ts, depth=10)
+        # Warm-up (seeds the node); then the stream continues along the seam without a jump.
+        s.run(250.0, 250)
+        for rate, seconds in runs:
+            sent = s.run(rate, int(rate * seconds))
+            got, rtt = len(s.answered(sent)), s.round_trips_ms(sent)
+            results.append((rate, seconds, len(sent), got, rtt))
+            print('  %-10s %6.0f Hz x %3.0f s: %6d sent, %6d answered (%.2f %%), round trip '
+                  'p50 %.3f ms, p99 %.3f ms'
+                  % (label, rate, seconds, len(sent), got, 100.0 * got / len(sent),
+                     np.percentile(rtt, 50), np.percentile(rtt, 99)), flush=True)
+        calls = None
+        if service_calls:
+            request = SolveIK.Request(target=s.messages[0])
+            request.seed = JointState(name=model.joint_names, position=[
+                float(v) for v in model.ik(matrix_of_pose(s.messages[0])).q])
+            t = time.perf_counter()
+            for _ in range(service_calls):
+                # Spun by hand (NodeUnderTest.call): spin_until_future_complete costs
+                # milliseconds per call in rclpy 7.1.6 and would measure the client.
+                response, _ = node.call(request)
+            calls = service_calls / (time.perf_counter() - t)
+            print('  %-10s sequential solve_ik calls: %.0f calls/s (%s)'
+                  % (label, calls, response.message if response else 'no answer'), flush=True)
+    finally:
+        node.stop()
+    return results, calls
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description='ma1400_ik node benchmark')
+    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--fast-seconds', type=float, default=10.0, help='1 kHz run length')
+    parser.add_argument('--slow-seconds', type=float, default=60.0, help='250 Hz run length')
+    parser.add_argument('--service-calls', type=int, default=2000)
+    args = parser.parse_args(argv)
+    if args.echo:
+        return echo_main()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 100)))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    config = default_config()
+    model = RobotModel.from_yaml(config)
+    Ts = seam_targets(model)
+    runs = [(1000.0, args.fast_seconds), (250.0, args.slow_seconds)]
+    print('node benchmark: round trip over DDS on this machine (client in its own process)')
+    echo, _ = measure('echo node', [sys.executable, os.path.abspath(__file__), '--echo'],
+                      Ts, runs, 0, model)
+    ours, calls = measure('ik_node', [find_executable(), '--ros-args', '--params-file', config],
+                          Ts, runs, args.service_calls, model)
+    for (rate, _, _, _, rtt_e), (_, _, sent, got, rtt_o) in zip(echo, ours):
+        print("  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node's"
+              % (rate, np.percentile(rtt_o, 50) / np.percentile(rtt_e, 50)))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
