@@ -16,7 +16,6 @@ Positions in metres, joint values in radians unless ``--deg``; quaternions x, y,
 import argparse
 import json
 import math
-import os
 import sys
 
 import numpy as np

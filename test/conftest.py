@@ -1,11 +1,16 @@
 """Shared fixtures and tolerances of the test suite (SI units: metres, radians)."""
 
 import os
+import sys
 import tempfile
 
 from ma1400_ik.kinematics import RobotModel
 import numpy as np
 import pytest
+
+#: The developer tools (tools/, not installed): the tests use their harness and stress runs.
+TOOLS = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tools')
+sys.path.insert(0, os.path.normpath(TOOLS))
 
 #: What every returned solution must satisfy (the documented FK tolerance).
 FK_TOL = 1e-10

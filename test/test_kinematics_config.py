@@ -1,6 +1,7 @@
 """The parameter file and the model's validation: every bad entry is named."""
 
 import math
+import os
 import subprocess
 import sys
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-CONFIG = 'config/ma1400.yaml'
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config', 'ma1400.yaml')
 
 
 def write(tmp_path, params, node='ma1400_ik'):

@@ -20,6 +20,16 @@ SETTINGS = settings(max_examples=300, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
+def assert_path_agrees_with_ik(Q, ok, T, r):
+    """Check that a one-pose ik_path from a seed succeeds exactly when ik does, FK-true."""
+    assert ok[0] == r.success, r.status
+    if ok[0]:
+        pe, oe = pose_errors(MODEL.fk(Q[0]), T)
+        assert pe <= FK_TOL and oe <= FK_TOL and MODEL.within_limits(Q[0])
+    else:
+        assert np.all(np.isnan(Q[0]))
+
+
 @SETTINGS
 @given(joints)
 def test_every_configuration_is_among_all_solutions(q):
@@ -44,7 +54,13 @@ def test_random_rigid_poses_never_raise_and_never_lie(quat, xyz, seed):
     if len(S):
         pe, oe = pose_errors(MODEL.fk(S), T)
         assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
-    assert (len(S) > 0) == (r.status not in ('unreachable', 'joint_limits')) or seed is not None
+    if seed is None:
+        # Unseeded, ik picks among exactly the solutions ik_all lists.
+        assert r.success == (len(S) > 0), (r.status, len(S))
+    else:
+        # A seed can add a solution (the local solve competes with the enumeration), but a
+        # seeded failure means there is none within the limits.
+        assert r.success or len(S) == 0, (r.status, len(S))
 
 
 @SETTINGS
@@ -56,8 +72,9 @@ def test_garbage_matrices_are_reported_not_raised(values):
     if r.success:
         pe, oe = pose_errors(MODEL.fk(r.q), T)
         assert pe <= FK_TOL and oe <= FK_TOL
-    Q, ok = MODEL.ik_path(T[None], np.zeros(6))
-    assert ok[0] == r.success or not ok[0]
+    zero = np.zeros(6)
+    Q, ok = MODEL.ik_path(T[None], zero)
+    assert_path_agrees_with_ik(Q, ok, T, MODEL.ik(T, seed=zero))
 
 
 @SETTINGS
@@ -75,7 +92,7 @@ def test_garbage_seeds_are_reported_not_raised(values, seed):
             pe, oe = pose_errors(MODEL.fk(S), target)
             assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
         Q, ok = MODEL.ik_path(target[None], np.array(seed))
-        assert ok[0] == r.success or not ok[0]
+        assert_path_agrees_with_ik(Q, ok, target, r)
 
 
 @SETTINGS

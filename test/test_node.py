@@ -9,8 +9,9 @@ import math
 from conftest import FK_TOL
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from ma1400_ik.client import pose_msg
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
+from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik.node import ConfigurationError, IKNode
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
@@ -83,15 +84,6 @@ def harness():
     h.close()
 
 
-def pose_stamped(T, frame='base_link'):
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    p, o = msg.pose.position, msg.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in T[:3, 3])
-    o.x, o.y, o.z, o.w = (float(v) for v in matrix_to_quat_xyzw(T[:3, :3]))
-    return msg
-
-
 def joint_state(q, names=NAMES):
     return JointState(name=list(names), position=[float(v) for v in q])
 
@@ -104,7 +96,7 @@ def assert_solution_reaches(js, T):
 
 def test_success_fills_every_field(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0 + 0.02))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0 + 0.02))
     assert r.success and r.error_code == R.SUCCESS and r.message
     assert_solution_reaches(r.solution, T)
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
@@ -114,12 +106,12 @@ def test_success_fills_every_field(harness):
 
 def test_empty_frame_id_means_the_base_frame(harness):
     T = MODEL.fk(Q0)
-    assert harness.call(pose_stamped(T, frame=''), seed=joint_state(Q0)).success
+    assert harness.call(pose_msg(T, frame_id=''), seed=joint_state(Q0)).success
 
 
 def test_all_solutions_nearest_first_and_verified(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0), all_solutions=True)
+    r = harness.call(pose_msg(T), seed=joint_state(Q0), all_solutions=True)
     assert r.success and len(r.solutions) >= 2
     dist = [np.max(np.abs(np.array(s.position) - Q0)) for s in r.solutions]
     assert dist == sorted(dist) and dist[0] < 1e-9
@@ -130,14 +122,14 @@ def test_all_solutions_nearest_first_and_verified(harness):
 def test_no_solution_for_an_unreachable_pose(harness):
     T = np.eye(4)
     T[:3, 3] = [4.0, 0.0, 0.0]
-    r = harness.call(pose_stamped(T))
+    r = harness.call(pose_msg(T))
     assert not r.success and r.error_code == R.NO_SOLUTION and 'reach' in r.message
 
 
 def test_joint_limits_code():
     h = Harness(**{'joint_limits.lower': [-0.1] * 6, 'joint_limits.upper': [0.1] * 6})
     try:
-        r = h.call(pose_stamped(MODEL.fk(Q0 * 3)))
+        r = h.call(pose_msg(MODEL.fk(Q0 * 3)))
         assert r.error_code == R.JOINT_LIMITS and 'limits' in r.message
     finally:
         h.close()
@@ -145,14 +137,14 @@ def test_joint_limits_code():
 
 def test_no_continuous_when_the_seed_is_far(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0 + 0.8))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0 + 0.8))
     assert r.error_code == R.NO_CONTINUOUS and 'max_step' in r.message
 
 
 @pytest.mark.parametrize('field, value', [('x', math.nan), ('z', math.inf), ('qw', 0.0),
                                           ('qw', 0.9), ('qx', math.nan)])
 def test_invalid_pose_codes(harness, field, value):
-    msg = pose_stamped(MODEL.fk(Q0))
+    msg = pose_msg(MODEL.fk(Q0))
     if field.startswith('q'):
         o = msg.pose.orientation
         if field == 'qw' and value == 0.0:
@@ -166,7 +158,7 @@ def test_invalid_pose_codes(harness, field, value):
 
 
 def test_invalid_frame(harness):
-    r = harness.call(pose_stamped(MODEL.fk(Q0), frame='tool0'))
+    r = harness.call(pose_msg(MODEL.fk(Q0), frame_id='tool0'))
     assert r.error_code == R.INVALID_FRAME and 'tool0' in r.message
 
 
@@ -178,14 +170,14 @@ def test_invalid_frame(harness):
     JointState(name=NAMES, position=[0.0] * 4),
 ])
 def test_invalid_seed(harness, seed):
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=seed)
     assert r.error_code == R.INVALID_SEED and r.message.startswith('invalid seed')
 
 
 def test_seed_with_extra_joints_in_any_order(harness):
     names = ['gripper'] + NAMES[::-1]
     seed = JointState(name=names, position=[0.5] + [float(v) for v in Q0[::-1]])
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=seed)
     assert r.success
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
@@ -196,9 +188,9 @@ def test_streamed_path_is_continuous_and_matches_fk(harness):
         T = Ts[0].copy()
         T[1, 3] += 0.004 * k
         Ts.append(T)
-    harness.call(pose_stamped(Ts[0]), seed=joint_state(Q0))      # warm the seed
+    harness.call(pose_msg(Ts[0]), seed=joint_state(Q0))      # warm the seed
     for k, T in enumerate(Ts):
-        msg = pose_stamped(T)
+        msg = pose_msg(T)
         msg.header.stamp.sec = 100 + k
         harness.target_pub.publish(msg)
         # Paced like a real stream: the next target goes out once this one is answered.
@@ -213,7 +205,7 @@ def test_streamed_path_is_continuous_and_matches_fk(harness):
 
 
 def test_failed_target_publishes_nothing_and_is_counted(harness):
-    msg = pose_stamped(MODEL.fk(Q0))
+    msg = pose_msg(MODEL.fk(Q0))
     msg.pose.position.x = math.nan
     harness.target_pub.publish(msg)
     assert harness.spin_until(lambda: any(
@@ -227,14 +219,14 @@ def test_seed_source_joint_states():
     try:
         T = MODEL.fk(Q0)
         # Without robot feedback and without a solution: cold start (no step limit).
-        assert h.call(pose_stamped(T)).success
+        assert h.call(pose_msg(T)).success
         h.state_pub.publish(joint_state(Q0 + 0.5))
         assert h.spin_until(lambda: h.node._robot_state is not None)
         # The robot is 0.5 rad away: with joint_states seeding, max_joint_step refuses.
-        assert h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS
+        assert h.call(pose_msg(T)).error_code == R.NO_CONTINUOUS
         h.state_pub.publish(joint_state(Q0 + 0.03))
         assert h.spin_until(lambda: np.allclose(h.node._robot_state, Q0 + 0.03))
-        assert h.call(pose_stamped(T)).success
+        assert h.call(pose_msg(T)).success
     finally:
         h.close()
 
@@ -245,10 +237,10 @@ def test_last_solution_falls_back_to_joint_states():
         T = MODEL.fk(Q0)
         h.state_pub.publish(joint_state(Q0 + 0.5))
         assert h.spin_until(lambda: h.node._robot_state is not None)
-        assert h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS   # seeded by the robot
-        h.target_pub.publish(pose_stamped(MODEL.fk(Q0 + 0.45)))
+        assert h.call(pose_msg(T)).error_code == R.NO_CONTINUOUS   # seeded by the robot
+        h.target_pub.publish(pose_msg(MODEL.fk(Q0 + 0.45)))
         assert h.spin_until(lambda: len(h.received) == 1)               # a solution now
-        r = h.call(pose_stamped(MODEL.fk(Q0 + 0.5)))
+        r = h.call(pose_msg(MODEL.fk(Q0 + 0.5)))
         assert r.success                                                # seeded by it
     finally:
         h.close()
@@ -267,7 +259,7 @@ def test_live_parameter_changes_are_validated(harness):
     method = node.set_parameters([Parameter('solver.method', value='bogus')])[0]
     assert not method.successful and 'solver.method' in method.reason
     T = MODEL.fk(Q0)
-    assert harness.call(pose_stamped(T), seed=joint_state(Q0)).success
+    assert harness.call(pose_msg(T), seed=joint_state(Q0)).success
 
 
 def test_tool_change_applies_to_the_next_solve(harness):
@@ -275,7 +267,7 @@ def test_tool_change_applies_to_the_next_solve(harness):
     assert node.set_parameters([Parameter('tool.xyz', value=[0.0, 0.0, 0.2])])[0].successful
     tooled = RobotModel.from_parameters(dict(node._params))
     T = tooled.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0))
     assert r.success
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
@@ -298,7 +290,7 @@ def test_bad_parameters_stop_construction_with_a_reason(params, words):
 
 
 def test_diagnostics_report_solves_and_times(harness):
-    harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0))
+    harness.call(pose_msg(MODEL.fk(Q0)), seed=joint_state(Q0))
     assert harness.spin_until(lambda: len(harness.diagnostics) > 0, timeout=3.0)
     keys = {kv.key: kv.value for kv in harness.diagnostics[-1].status[0].values}
     assert int(keys['solves']) >= 1 and 'solve_time_p50_us' in keys

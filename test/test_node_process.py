@@ -1,17 +1,16 @@
 """
 The installed ``ik_node`` executable, started as a user would and talked to over DDS.
 
-Own domain, loopback discovery, temporary ROS_HOME (see conftest).
+Own domain, loopback discovery, temporary ROS_HOME (see conftest). Every test here starts a
+process: all are marked slow.
 """
 
 import os
 import signal
 import subprocess
-import time
 
 from conftest import FK_TOL
-from geometry_msgs.msg import PoseStamped
-from ma1400_ik.demo import find_executable, pose_msg, wait_for_round_trip
+from ma1400_ik.client import find_executable, pose_msg, SOLVE_SERVICE, Streamer
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik_interfaces.srv import SolveIK
@@ -19,12 +18,13 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-CONFIG = os.path.abspath('config/ma1400.yaml')
-MODEL = RobotModel.ma1400()
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config', 'ma1400.yaml')
+MODEL = RobotModel.from_yaml(CONFIG)               # what the node runs
 Q0 = np.array([0.1, 0.5, -0.2, 0.2, 1.0, 0.3])
+
+pytestmark = pytest.mark.slow
 
 
 def start(params_file=CONFIG, extra=(), executor='events'):
@@ -73,45 +73,27 @@ def spin_once(node, timeout):
 def test_service_and_stream_over_dds_then_sigint(client, executor):
     proc = start(executor=executor)
     try:
-        srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+        srv = client.create_client(SolveIK, SOLVE_SERVICE)
         assert srv.wait_for_service(timeout_sec=20.0), 'node did not come up'
         T = MODEL.fk(Q0)
-        request = SolveIK.Request(target=pose_msg(PoseStamped, T), all_solutions=True)
+        request = SolveIK.Request(target=pose_msg(T), all_solutions=True)
         request.seed = JointState(name=MODEL.joint_names, position=list(Q0 + 0.01))
         r = call(client, srv, request)
         assert r.success and len(r.solutions) >= 1
         np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        got = []
-        sub = client.create_subscription(JointState, '/ma1400_ik/joint_solution', got.append,
-                                         qos)
-        pub = client.create_publisher(PoseStamped, '/ma1400_ik/target_pose', qos)
-        # One target answered end to end first, or the first answers can be lost.
-        assert wait_for_round_trip(lambda t: spin_once(client, t), pub, sub,
-                                   pose_msg(PoseStamped, T), lambda: len(got) > 0)
-        got.clear()
         Ts = []
         for k in range(100):
             Tk = T.copy()
             Tk[2, 3] += 0.001 * k
             Ts.append(Tk)
-            msg = pose_msg(PoseStamped, Tk)
-            msg.header.stamp.sec, msg.header.stamp.nanosec = 10, k
-            pub.publish(msg)
-            t_next = time.monotonic() + 0.004                 # 250 Hz
-            while time.monotonic() < t_next:
-                spin_once(client, 0.001)
-
-        def answers():
-            return [m for m in got if m.header.stamp.sec == 10]    # not a late warm-up one
-
-        end = time.monotonic() + 5.0
-        while len(answers()) < len(Ts) and time.monotonic() < end:
-            spin_once(client, 0.05)
-        got = answers()
-        assert [m.header.stamp.nanosec for m in got] == list(range(100))
-        Q = np.array([m.position for m in got])
+        s = Streamer(client, lambda t: spin_once(client, t), [pose_msg(Tk) for Tk in Ts],
+                     depth=10)
+        # One target answered end to end first, or the first answers can be lost.
+        assert s.connect()
+        sent = s.run(250.0, len(Ts), drain=5.0)
+        assert list(s.got) == list(sent)                 # every one, in the order sent
+        Q = s.positions(sent)
         pe, oe = pose_errors(MODEL.fk(Q), np.array(Ts))
         assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
         assert np.max(np.abs(np.diff(Q, axis=0))) < 0.01
@@ -123,7 +105,7 @@ def test_service_and_stream_over_dds_then_sigint(client, executor):
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_sigterm_is_a_clean_exit(client, executor):
     proc = start(executor=executor)
-    srv = client.create_client(SolveIK, '/ma1400_ik/solve_ik')
+    srv = client.create_client(SolveIK, SOLVE_SERVICE)
     assert srv.wait_for_service(timeout_sec=20.0)
     code, out, err = stop(proc, signal.SIGTERM)
     assert code == 0, err

@@ -1,24 +1,28 @@
 """
-Reliability, short versions; the long runs are ``python -m ma1400_ik.stress``.
+Reliability, short versions; the long runs are ``python tools/stress.py`` (./run.sh stress).
 
 A fuzzed stream of service requests, a flood with live parameter changes, a soak, signals
-mid-stream and a client that vanishes mid-call. Invariants only; no timing is asserted.
+mid-stream and a client that vanishes mid-call. Invariants only; no timing is asserted. Each
+test runs the real node for seconds: all are marked slow.
 """
 
 import glob
-import os
 import signal
 import subprocess
 import sys
 import textwrap
 import time
 
+from harness import NodeUnderTest
+from ma1400_ik.client import default_config, pose_msg
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.stress import flood, fuzz, NodeUnderTest, soak, Streamer
 import numpy as np
 import pytest
+from stress import check_stream, flood, fuzz, seam_stream, soak
 
-MODEL = RobotModel.ma1400()
+MODEL = RobotModel.from_yaml(default_config())      # what NodeUnderTest runs
+
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture
@@ -60,11 +64,12 @@ def _shm():
 def test_signal_mid_stream_is_a_clean_exit_without_leftover_shared_memory(sig):
     before = _shm()
     node = NodeUnderTest()
-    s = Streamer(node, MODEL)
-    s.publish_next()
-    s.run(250.0, 1.0)
+    s, Ts = seam_stream(node, MODEL)
+    s.run(250.0, 250, drain=0.0)
+    out = check_stream(s, Ts, MODEL)
     code, err = node.stop(sig)                 # right after the stream, answers in flight
     assert code == 0, err
+    assert out['received'] > 0 and out['worst_fk'] <= 1e-10
     time.sleep(0.5)
     assert _shm() - before == set()
 
@@ -88,12 +93,11 @@ def test_a_client_that_vanishes_mid_call_does_not_hurt_the_node(node):
     out = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 0, out.stderr
-    from geometry_msgs.msg import PoseStamped
-    from ma1400_ik.demo import pose_msg
     from ma1400_ik_interfaces.srv import SolveIK
     q = np.array([0.2, 0.4, -0.1, 0.3, 0.9, -0.5])
-    response, _ = node.call(SolveIK.Request(target=pose_msg(PoseStamped, MODEL.fk(q))))
+    response, _ = node.call(SolveIK.Request(target=pose_msg(MODEL.fk(q))))
     assert response is not None and response.success and node.alive()
     code, err = node.stop()
     assert code == 0, err
-    assert os.path.exists('/proc/self')        # (the test process itself is unaffected)
+    # Nothing escaped a callback of the node while the answers had nowhere to go.
+    assert 'Traceback' not in err and 'Exception' not in err, err

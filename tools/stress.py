@@ -38,7 +38,6 @@ def fuzz_request(model, rng):
 
     :return: (request, expected_code, category).
     """
-    from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import SolveIK
     from sensor_msgs.msg import JointState
     R = SolveIK.Response
