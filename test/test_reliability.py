@@ -65,9 +65,10 @@ def test_signal_mid_stream_is_a_clean_exit_without_leftover_shared_memory(sig):
     before = _shm()
     node = NodeUnderTest()
     s, Ts = seam_stream(node, MODEL)
-    s.run(250.0, 250, drain=0.0)
+    s.run(250.0, 250)
     out = check_stream(s, Ts, MODEL)
-    code, err = node.stop(sig)                 # right after the stream, answers in flight
+    s.publish_next()
+    code, err = node.stop(sig)                 # right after the stream, a target in flight
     assert code == 0, err
     assert out['received'] > 0 and out['worst_fk'] <= 1e-10
     time.sleep(0.5)
