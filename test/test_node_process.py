@@ -10,14 +10,13 @@ import signal
 import subprocess
 
 from conftest import FK_TOL
-from ma1400_ik.client import find_executable, pose_msg, SOLVE_SERVICE, Streamer
+from harness import NodeUnderTest
+from ma1400_ik.client import find_executable, pose_msg
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config', 'ma1400.yaml')
@@ -34,52 +33,21 @@ def start(params_file=CONFIG, extra=(), executor='events'):
                             text=True, env=env)
 
 
-def stop(proc, sig=signal.SIGINT):
-    proc.send_signal(sig)
-    try:
-        out, err = proc.communicate(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-        pytest.fail('the node did not stop within 10 s of %s' % sig)
-    return proc.returncode, out, err
-
-
-@pytest.fixture
-def client():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('process_test_client', context=context)
-    node.executor_ = SingleThreadedExecutor(context=context)
-    node.executor_.add_node(node)
-    yield node
-    node.executor_.shutdown()
-    node.destroy_node()
-    rclpy.shutdown(context=context)
-
-
-def call(node, srv, request, timeout=10.0):
-    future = srv.call_async(request)
-    node.executor_.spin_until_future_complete(future, timeout_sec=timeout)
-    assert future.done()
-    return future.result()
-
-
-def spin_once(node, timeout):
-    node.executor_.spin_once(timeout_sec=timeout)
+def node_under_test(executor):
+    """Start the installed node on CONFIG with the given executor, and a client beside it."""
+    return NodeUnderTest(CONFIG, client_name='process_test_client',
+                         env={'MA1400_IK_EXECUTOR': executor})
 
 
 @pytest.mark.parametrize('executor', ['events', 'single'])
-def test_service_and_stream_over_dds_then_sigint(client, executor):
-    proc = start(executor=executor)
+def test_service_and_stream_over_dds_then_sigint(executor):
+    node = node_under_test(executor)
     try:
-        srv = client.create_client(SolveIK, SOLVE_SERVICE)
-        assert srv.wait_for_service(timeout_sec=20.0), 'node did not come up'
         T = MODEL.fk(Q0)
         request = SolveIK.Request(target=pose_msg(T), all_solutions=True)
         request.seed = JointState(name=MODEL.joint_names, position=list(Q0 + 0.01))
-        r = call(client, srv, request)
-        assert r.success and len(r.solutions) >= 1
+        r, _ = node.call(request)
+        assert r is not None and r.success and len(r.solutions) >= 1
         np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
         Ts = []
@@ -87,10 +55,8 @@ def test_service_and_stream_over_dds_then_sigint(client, executor):
             Tk = T.copy()
             Tk[2, 3] += 0.001 * k
             Ts.append(Tk)
-        s = Streamer(client, lambda t: spin_once(client, t), [pose_msg(Tk) for Tk in Ts],
-                     depth=10)
-        # One target answered end to end first, or the first answers can be lost.
-        assert s.connect()
+        # connect(): one target answered end to end first, or the first answers can be lost.
+        s = node.streamer(Ts, depth=10)
         sent = s.run(250.0, len(Ts), drain=5.0)
         assert list(s.got) == list(sent)                 # every one, in the order sent
         Q = s.positions(sent)
@@ -98,16 +64,14 @@ def test_service_and_stream_over_dds_then_sigint(client, executor):
         assert pe.max() <= FK_TOL and oe.max() <= FK_TOL
         assert np.max(np.abs(np.diff(Q, axis=0))) < 0.01
     finally:
-        code, out, err = stop(proc)
+        code, err = node.stop()
     assert code == 0, err
 
 
 @pytest.mark.parametrize('executor', ['events', 'single'])
-def test_sigterm_is_a_clean_exit(client, executor):
-    proc = start(executor=executor)
-    srv = client.create_client(SolveIK, SOLVE_SERVICE)
-    assert srv.wait_for_service(timeout_sec=20.0)
-    code, out, err = stop(proc, signal.SIGTERM)
+def test_sigterm_is_a_clean_exit(executor):
+    node = node_under_test(executor)            # it waits for the node's service
+    code, err = node.stop(signal.SIGTERM)
     assert code == 0, err
 
 

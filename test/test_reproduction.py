@@ -4,10 +4,12 @@ import os
 
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.paper_reproduction.reproduce import claims, report_table
+import pytest
 
 DOC = os.path.join(os.path.dirname(__file__), '..', 'docs', 'reproduction.md')
 
 
+@pytest.mark.slow                       # the sweeps behind the table: seconds
 def test_claims_table_matches_the_code():
     text = open(DOC, encoding='utf-8').read()
     begin = text.index('<!-- BEGIN CLAIMS')

@@ -7,6 +7,7 @@ run as ``python tools/<name>.py`` in a built, sourced workspace; the tests put t
 rate-paced streamer, the round-trip wait) is installed, in :mod:`ma1400_ik.client`.
 """
 
+import os
 import signal
 import subprocess
 import time
@@ -27,7 +28,7 @@ class NodeUnderTest:
     """A node in its own process (the installed ik_node by default) and a client in this one."""
 
     def __init__(self, config=None, start_node=True, client_name='stress_client',
-                 command=None, service=True):
+                 command=None, service=True, env=None):
         """
         Start the node, then a client node in a private context; wait for the service.
 
@@ -35,6 +36,7 @@ class NodeUnderTest:
         :param start_node: False to only make the client (another process runs the node).
         :param command: list of str or None: run this instead of the installed ik_node.
         :param service: False not to wait for ``solve_ik`` (a node that has none).
+        :param env: dict or None: environment variables to add for the node's process.
         """
         import rclpy
         from ma1400_ik.node import make_executor
@@ -45,7 +47,8 @@ class NodeUnderTest:
                 command = [find_executable(), '--ros-args', '--params-file',
                            config or default_config()]
             self.proc = subprocess.Popen(command, stdout=subprocess.DEVNULL,
-                                         stderr=subprocess.PIPE, text=True)
+                                         stderr=subprocess.PIPE, text=True,
+                                         env=dict(os.environ, **(env or {})))
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
         self.client = rclpy.create_node(client_name, context=self.context)
