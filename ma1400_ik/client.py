@@ -177,8 +177,8 @@ class Streamer:
         """Stamp and publish the next target; return its index i."""
         i = self.index
         msg = self.messages[i % len(self.messages)]
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(i, 1000000000)
-        msg.header.stamp.sec += STAMP_BASE_S
+        sec, nanosec = divmod(i, 1000000000)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = STAMP_BASE_S + sec, nanosec
         self.sent[i] = time.perf_counter()
         self.pub.publish(msg)
         self.index += 1
