@@ -10,8 +10,7 @@ import os
 import subprocess
 import time
 
-from geometry_msgs.msg import PoseStamped
-from ma1400_ik.demo import find_executable, pose_msg
+from ma1400_ik.client import find_executable, pose_msg
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
@@ -54,7 +53,7 @@ def test_a_joint_states_publisher_seeds_an_unseeded_call(reliability):
         client = node.create_client(SolveIK, '/ma1400_ik/solve_ik')
         assert client.wait_for_service(timeout_sec=20.0), 'solve_ik never appeared'
         state = JointState(name=list(MODEL.joint_names), position=Q_ROBOT.tolist())
-        request = SolveIK.Request(target=pose_msg(PoseStamped, T))
+        request = SolveIK.Request(target=pose_msg(T))
         answer, deadline = None, time.monotonic() + 15.0
         while time.monotonic() < deadline:
             state.header.stamp = node.get_clock().now().to_msg()

@@ -10,9 +10,10 @@ import math
 from conftest import FK_TOL
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from ma1400_ik.client import pose_msg
 from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.parameters import PARAMETERS
-from ma1400_ik.kinematics.transforms import matrix_to_quat_xyzw, pose_errors
+from ma1400_ik.kinematics.transforms import pose_errors
 from ma1400_ik.node import CODE_NAMES, ConfigurationError, ERROR_CODES, IKNode
 from ma1400_ik_interfaces.srv import SolveIK
 import numpy as np
@@ -104,15 +105,6 @@ def node_parameters(node):
     return values
 
 
-def pose_stamped(T, frame='base_link'):
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    p, o = msg.pose.position, msg.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in T[:3, 3])
-    o.x, o.y, o.z, o.w = (float(v) for v in matrix_to_quat_xyzw(T[:3, :3]))
-    return msg
-
-
 def joint_state(q, names=NAMES):
     return JointState(name=list(names), position=[float(v) for v in q])
 
@@ -125,7 +117,7 @@ def assert_solution_reaches(js, T):
 
 def test_success_fills_every_field(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0 + 0.02))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0 + 0.02))
     assert r.success and r.error_code == R.SUCCESS and r.message
     assert_solution_reaches(r.solution, T)
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
@@ -135,12 +127,12 @@ def test_success_fills_every_field(harness):
 
 def test_empty_frame_id_means_the_base_frame(harness):
     T = MODEL.fk(Q0)
-    assert harness.call(pose_stamped(T, frame=''), seed=joint_state(Q0)).success
+    assert harness.call(pose_msg(T, frame_id=''), seed=joint_state(Q0)).success
 
 
 def test_all_solutions_nearest_first_and_verified(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0), all_solutions=True)
+    r = harness.call(pose_msg(T), seed=joint_state(Q0), all_solutions=True)
     assert r.success and len(r.solutions) >= 2
     dist = [np.max(np.abs(np.array(s.position) - Q0)) for s in r.solutions]
     assert dist == sorted(dist) and dist[0] < 1e-9
@@ -151,14 +143,14 @@ def test_all_solutions_nearest_first_and_verified(harness):
 def test_no_solution_for_an_unreachable_pose(harness):
     T = np.eye(4)
     T[:3, 3] = [4.0, 0.0, 0.0]
-    r = harness.call(pose_stamped(T))
+    r = harness.call(pose_msg(T))
     assert not r.success and r.error_code == R.NO_SOLUTION and 'reach' in r.message
 
 
 def test_joint_limits_code():
     h = Harness(**{'joint_limits.lower': [-0.1] * 6, 'joint_limits.upper': [0.1] * 6})
     try:
-        r = h.call(pose_stamped(MODEL.fk(Q0 * 3)))
+        r = h.call(pose_msg(MODEL.fk(Q0 * 3)))
         assert r.error_code == R.JOINT_LIMITS and 'limits' in r.message
     finally:
         h.close()
@@ -166,14 +158,14 @@ def test_joint_limits_code():
 
 def test_no_continuous_when_the_seed_is_far(harness):
     T = MODEL.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0 + 0.8))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0 + 0.8))
     assert r.error_code == R.NO_CONTINUOUS and 'max_step' in r.message
 
 
 @pytest.mark.parametrize('field, value', [('x', math.nan), ('z', math.inf), ('qw', 0.0),
                                           ('qw', 0.9), ('qx', math.nan)])
 def test_invalid_pose_codes(harness, field, value):
-    msg = pose_stamped(MODEL.fk(Q0))
+    msg = pose_msg(MODEL.fk(Q0))
     if field.startswith('q'):
         o = msg.pose.orientation
         if field == 'qw' and value == 0.0:
@@ -187,7 +179,7 @@ def test_invalid_pose_codes(harness, field, value):
 
 
 def test_invalid_frame(harness):
-    r = harness.call(pose_stamped(MODEL.fk(Q0), frame='tool0'))
+    r = harness.call(pose_msg(MODEL.fk(Q0), frame_id='tool0'))
     assert r.error_code == R.INVALID_FRAME and 'tool0' in r.message
 
 
@@ -199,14 +191,14 @@ def test_invalid_frame(harness):
     JointState(name=NAMES, position=[0.0] * 4),
 ])
 def test_invalid_seed(harness, seed):
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=seed)
     assert r.error_code == R.INVALID_SEED and r.message.startswith('invalid seed')
 
 
 def test_seed_with_extra_joints_in_any_order(harness):
     names = ['gripper'] + NAMES[::-1]
     seed = JointState(name=names, position=[0.5] + [float(v) for v in Q0[::-1]])
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=seed)
     assert r.success
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
@@ -217,9 +209,9 @@ def test_streamed_path_is_continuous_and_matches_fk(harness):
         T = Ts[0].copy()
         T[1, 3] += 0.004 * k
         Ts.append(T)
-    harness.call(pose_stamped(Ts[0]), seed=joint_state(Q0))      # warm the seed
+    harness.call(pose_msg(Ts[0]), seed=joint_state(Q0))      # warm the seed
     for k, T in enumerate(Ts):
-        msg = pose_stamped(T)
+        msg = pose_msg(T)
         msg.header.stamp.sec = 100 + k
         harness.target_pub.publish(msg)
         # Paced like a real stream: the next target goes out once this one is answered.
@@ -234,7 +226,7 @@ def test_streamed_path_is_continuous_and_matches_fk(harness):
 
 
 def test_failed_target_publishes_nothing_and_is_counted(harness):
-    msg = pose_stamped(MODEL.fk(Q0))
+    msg = pose_msg(MODEL.fk(Q0))
     msg.pose.position.x = math.nan
     harness.target_pub.publish(msg)
     assert harness.spin_until(lambda: any(
@@ -248,12 +240,12 @@ def test_seed_source_joint_states():
     try:
         T = MODEL.fk(Q0)
         # Without robot feedback and without a solution: cold start (no step limit).
-        assert h.call(pose_stamped(T)).success
+        assert h.call(pose_msg(T)).success
         h.state_pub.publish(joint_state(Q0 + 0.5))
         # The robot is 0.5 rad away: once the node has its state, max_joint_step refuses.
-        assert h.spin_until(lambda: h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS)
+        assert h.spin_until(lambda: h.call(pose_msg(T)).error_code == R.NO_CONTINUOUS)
         h.state_pub.publish(joint_state(Q0 + 0.03))
-        assert h.spin_until(lambda: h.call(pose_stamped(T)).success)
+        assert h.spin_until(lambda: h.call(pose_msg(T)).success)
     finally:
         h.close()
 
@@ -264,10 +256,10 @@ def test_last_solution_falls_back_to_joint_states():
         T = MODEL.fk(Q0)
         h.state_pub.publish(joint_state(Q0 + 0.5))
         # Cold (no step limit) until the robot's state arrives, then seeded by the robot.
-        assert h.spin_until(lambda: h.call(pose_stamped(T)).error_code == R.NO_CONTINUOUS)
-        h.target_pub.publish(pose_stamped(MODEL.fk(Q0 + 0.45)))
+        assert h.spin_until(lambda: h.call(pose_msg(T)).error_code == R.NO_CONTINUOUS)
+        h.target_pub.publish(pose_msg(MODEL.fk(Q0 + 0.45)))
         assert h.spin_until(lambda: len(h.received) == 1)               # a solution now
-        r = h.call(pose_stamped(MODEL.fk(Q0 + 0.5)))
+        r = h.call(pose_msg(MODEL.fk(Q0 + 0.5)))
         assert r.success                                                # seeded by it
     finally:
         h.close()
@@ -286,7 +278,7 @@ def test_live_parameter_changes_are_validated(harness):
     method = node.set_parameters([Parameter('solver.method', value='bogus')])[0]
     assert not method.successful and 'solver.method' in method.reason
     T = MODEL.fk(Q0)
-    assert harness.call(pose_stamped(T), seed=joint_state(Q0)).success
+    assert harness.call(pose_msg(T), seed=joint_state(Q0)).success
 
 
 def test_tool_change_applies_to_the_next_solve(harness):
@@ -294,7 +286,7 @@ def test_tool_change_applies_to_the_next_solve(harness):
     assert node.set_parameters([Parameter('tool.xyz', value=[0.0, 0.0, 0.2])])[0].successful
     tooled = RobotModel.from_parameters(node_parameters(node))
     T = tooled.fk(Q0)
-    r = harness.call(pose_stamped(T), seed=joint_state(Q0))
+    r = harness.call(pose_msg(T), seed=joint_state(Q0))
     assert r.success
     np.testing.assert_allclose(r.solution.position, Q0, atol=1e-9)
 
@@ -317,7 +309,7 @@ def test_bad_parameters_stop_construction_with_a_reason(params, words):
 
 
 def test_diagnostics_report_solves_and_times(harness):
-    harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0))
+    harness.call(pose_msg(MODEL.fk(Q0)), seed=joint_state(Q0))
     assert harness.spin_until(lambda: len(harness.diagnostics) > 0, timeout=3.0)
     keys = {kv.key: kv.value for kv in harness.diagnostics[-1].status[0].values}
     assert int(keys['solves']) >= 1 and 'solve_time_p50_us' in keys
@@ -345,16 +337,16 @@ def test_an_exception_inside_a_solve_is_internal_error(harness, monkeypatch):
         raise RuntimeError('injected fault in the solver')
 
     monkeypatch.setattr(RobotModel, 'ik', broken_ik)
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0))
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=joint_state(Q0))
     assert not r.success and r.error_code == R.INTERNAL_ERROR
     assert 'RuntimeError' in r.message and 'injected fault in the solver' in r.message
     # The topic path fails the same way and publishes nothing: two internal errors counted.
-    harness.target_pub.publish(pose_stamped(MODEL.fk(Q0)))
+    harness.target_pub.publish(pose_msg(MODEL.fk(Q0)))
     assert harness.spin_until(
         lambda: harness.diagnostic_values().get('failures.internal_error') == '2', timeout=4.0)
     assert harness.received == []
     monkeypatch.undo()
-    assert harness.call(pose_stamped(MODEL.fk(Q0)), seed=joint_state(Q0)).success
+    assert harness.call(pose_msg(MODEL.fk(Q0)), seed=joint_state(Q0)).success
 
 
 def test_paper_method_not_converging_is_not_converged():
@@ -364,12 +356,12 @@ def test_paper_method_not_converging_is_not_converged():
     assert MODEL.ik(T, seed=q, method='paper').status == 'not_converged'      # the premise
     h = Harness(**{'solver.method': 'paper'})
     try:
-        r = h.call(pose_stamped(T), seed=joint_state(q))
+        r = h.call(pose_msg(T), seed=joint_state(q))
         assert not r.success and r.error_code == R.NOT_CONVERGED
         assert 'paper' in r.message and 'robust' in r.message
         # The same pose is reachable: the robust method solves it.
         assert h.node.set_parameters([Parameter('solver.method', value='robust')])[0].successful
-        r = h.call(pose_stamped(T), seed=joint_state(q))
+        r = h.call(pose_msg(T), seed=joint_state(q))
         assert r.success
         assert_solution_reaches(r.solution, T)
     finally:
@@ -378,7 +370,7 @@ def test_paper_method_not_converging_is_not_converged():
 
 def test_a_huge_frame_id_is_quoted_truncated(harness):
     frame = 'f' * 100000
-    r = harness.call(pose_stamped(MODEL.fk(Q0), frame=frame))
+    r = harness.call(pose_msg(MODEL.fk(Q0), frame_id=frame))
     assert r.error_code == R.INVALID_FRAME
     assert len(r.message) < 300 and '"%s..."' % ('f' * 64) in r.message
     assert '100000 characters' in r.message
@@ -386,15 +378,15 @@ def test_a_huge_frame_id_is_quoted_truncated(harness):
 
 def test_huge_joint_names_in_a_seed_are_quoted_truncated(harness):
     seed = JointState(name=['j' * 100000] + NAMES[1:], position=[0.0] * 6)
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=seed)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=seed)
     assert r.error_code == R.INVALID_SEED and len(r.message) < 600
     many = JointState(name=['x'] * 5000 + NAMES, position=[0.0] * 5006)
-    r = harness.call(pose_stamped(MODEL.fk(Q0)), seed=many)
+    r = harness.call(pose_msg(MODEL.fk(Q0)), seed=many)
     assert r.error_code == R.INVALID_SEED and '"x"' in r.message and len(r.message) < 600
 
 
 def test_diagnostics_warn_after_a_failure_and_name_the_window(harness):
-    harness.call(pose_stamped(MODEL.fk(Q0), frame='elsewhere'))
+    harness.call(pose_msg(MODEL.fk(Q0), frame_id='elsewhere'))
     assert harness.spin_until(lambda: harness.diagnostic_values().get('failures') == '1',
                               timeout=4.0)
     status = harness.diagnostics[-1].status[0]
@@ -406,7 +398,7 @@ def test_diagnostics_warn_after_a_failure_and_name_the_window(harness):
 
 def bad_messages():
     """Make a message for each subscription that makes its callback warn."""
-    target = pose_stamped(MODEL.fk(Q0))
+    target = pose_msg(MODEL.fk(Q0))
     target.pose.position.x = math.nan
     return {'/ma1400_ik/target_pose': target,
             '/joint_states': JointState(position=[0.0] * 3)}
@@ -417,7 +409,7 @@ def run_every_callback(node):
     messages = bad_messages()
     for sub in node.subscriptions:
         sub.callback(messages[sub.topic_name])
-    good = pose_stamped(MODEL.fk(Q0))
+    good = pose_msg(MODEL.fk(Q0))
     for sub in node.subscriptions:
         if sub.topic_name == '/ma1400_ik/target_pose':
             sub.callback(good)
@@ -426,7 +418,7 @@ def run_every_callback(node):
     responses = []
     for srv in node.services:
         if srv.srv_type is SolveIK:
-            request = SolveIK.Request(target=pose_stamped(MODEL.fk(Q0), frame='elsewhere'))
+            request = SolveIK.Request(target=pose_msg(MODEL.fk(Q0), frame_id='elsewhere'))
             responses.append(srv.callback(request, SolveIK.Response()))
     return responses
 
