@@ -104,8 +104,9 @@ class SolveWindow:
         values += [('failures.' + o, s['counts'][o]) for o in self.outcomes[1:]]
         times_us = s['solve_times'] * 1e6
         if times_us.size:
-            values += [('solve_time_p50_us', '%.1f' % np.percentile(times_us, 50)),
-                       ('solve_time_p99_us', '%.1f' % np.percentile(times_us, 99))]
+            ordered = np.sort(times_us)
+            values += [('solve_time_p50_us', '%.1f' % _percentile(ordered, 50.0)),
+                       ('solve_time_p99_us', '%.1f' % _percentile(ordered, 99.0))]
         values += [('solves_total', s['solves_total']), ('failures_total', s['failures_total']),
                    ('last_error', s['last_error'])]
         if s['last_error_age'] is not None:
@@ -116,3 +117,16 @@ class SolveWindow:
     def _drop_oldest(self):
         _, outcome, _ = self._events.popleft()
         self._counts[outcome] -= 1
+
+
+def _percentile(ordered, p):
+    """
+    Linear-interpolated percentile ``p`` (0..100) of a sorted, non-empty 1-D array.
+
+    Numpy's default method, written out: ``np.percentile`` imports ``numpy.ma`` on its first
+    call, which takes long enough inside a timer callback for a signal to land in it.
+    """
+    position = (ordered.size - 1) * p / 100.0
+    lo = int(position)
+    hi = min(lo + 1, ordered.size - 1)
+    return float(ordered[lo] + (ordered[hi] - ordered[lo]) * (position - lo))

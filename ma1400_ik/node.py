@@ -348,6 +348,13 @@ def init_quietly(args=None):
 
 def main(args=None):
     """Entry point of ``ros2 run ma1400_ik ik_node``."""
+    # SIGINT and SIGTERM end the spin loop below instead of raising KeyboardInterrupt
+    # wherever Python happens to be (inside a callback, the executor reports that as a
+    # fatal exception). rclpy's own handlers, installed by init, shut the context down and
+    # then call these.
+    stop_requests = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop_requests.append(signum))
     problem = init_quietly(args)
     if problem is not None:             # e.g. a parameter file rcl cannot read or parse
         print('ma1400_ik: invalid arguments or parameter file: %s' % problem, file=sys.stderr)
@@ -358,7 +365,7 @@ def main(args=None):
         node = IKNode()
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok():
+        while rclpy.ok() and not stop_requests:
             executor.spin_once(timeout_sec=0.5)
     except ConfigurationError as e:
         print('ma1400_ik: invalid configuration: %s' % e, file=sys.stderr)

@@ -2,6 +2,7 @@
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from ma1400_ik.diagnostics import SolveWindow, WINDOW
+import numpy as np
 import pytest
 
 OUTCOMES = ('success', 'no_solution', 'invalid_pose', 'internal_error')
@@ -93,3 +94,12 @@ def test_the_number_of_solves_kept_is_bounded():
 def test_a_window_must_be_positive():
     with pytest.raises(ValueError, match='window'):
         SolveWindow(OUTCOMES, window=0.0)
+
+
+def test_percentile_is_numpys_linear_percentile():
+    from ma1400_ik.diagnostics import _percentile
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 3, 10, 1001):
+        ordered = np.sort(rng.uniform(size=n))
+        for p in (0.0, 50.0, 99.0, 100.0):
+            assert _percentile(ordered, p) == pytest.approx(np.percentile(ordered, p), abs=1e-15)
