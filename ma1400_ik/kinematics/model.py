@@ -290,6 +290,26 @@ class RobotModel:
             i += 1
         return Q, ok
 
+    def plan_path(self, Ts, seed=None, max_step=None, cost='max_abs', weights=None):
+        """
+        Plan a whole seam over every solution of every pose: fewest breaks, then lowest cost.
+
+        Exact dynamic programming over the solutions of ``ik_all`` (every 2 pi winding within
+        the limits); see ``planning`` for what a break and the cost are.
+
+        :param Ts: array-like, shape (N, 4, 4), tool poses (m).
+        :param seed: array-like, shape (6,), rad, or None: with a seed, waypoint 0 must be
+            within ``max_step`` of it; without, the start is free.
+        :param max_step: float (rad) or None (no limit): the largest joint move between
+            consecutive waypoints of one segment.
+        :param cost: 'max_abs' (largest joint move per step) or 'sum_sq' (weighted sum of
+            squares).
+        :param weights: array-like, shape (6,), per-joint cost weights, or None (ones).
+        :return: ``planning.PathPlan``.
+        """
+        from .planning import plan_path
+        return plan_path(self, Ts, seed, max_step, cost, weights)
+
     def branch_of(self, q):
         """
         Named branch flags of a configuration.

@@ -1,0 +1,304 @@
+"""
+Whole-seam planning: one joint path through every IK solution of every pose of a seam.
+
+The seam's N poses make a layered graph. The nodes of waypoint i are every solution of pose i
+within the joint limits, every 2 pi winding included (``RobotModel.ik_all``). An edge joins a
+node of waypoint i - 1 to a node of waypoint i when no joint moves further than ``max_step``
+(rad). Dynamic programming over the layers finds, exactly, the path with the fewest breaks
+and, among those, the lowest cost: O(N k^2) for k nodes per waypoint, numpy per layer.
+
+Breaks. The plan is a sequence of segments; inside a segment every step is an edge. A break
+at waypoint i means the arm leaves the seam between waypoints i - 1 and i and must be brought
+to ``q[i]`` by a separate move (a reconfiguration: lift off, turn a wrist joint back by a
+winding, change branch...). Nothing is interpolated across it:
+
+- ``q[i - 1]`` is the last configuration of the segment before the break and ``q[i]`` the
+  first configuration of the segment after it; both are FK-verified solutions of their poses.
+- A waypoint without a solution within the limits has ``ok`` False and ``q`` NaN; the next
+  solved waypoint starts a new segment and is a break (the seam is interrupted there).
+  Without a seed, unsolved waypoints before the first solved one are not a break.
+- With a seed, waypoint 0 is a break when no solution of pose 0 is within ``max_step`` of
+  the seed (the arm cannot start the seam from where it is).
+
+Cost. The sum over every edge inside the segments (with a seed, the move from the seed to
+waypoint 0 too, unless that is a break) of the edge cost: the largest weighted joint move
+``max_j w_j |dq_j|`` (``'max_abs'``, rad) or the weighted sum of squares ``sum_j w_j dq_j^2``
+(``'sum_sq'``, rad^2). The reconfiguration moves at breaks are not part of the cost.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import List, Optional
+
+import numpy as np
+
+from .transforms import pose_errors, rigid_mask
+
+TWO_PI = 2.0 * math.pi
+#: Edge costs ``plan_path`` knows.
+COSTS = ('max_abs', 'sum_sq')
+#: Every value ``PathPlan.status`` can take.
+PLAN_STATUSES = ('success', 'no_continuous', 'joint_limits', 'unreachable', 'invalid_pose',
+                 'invalid_seed')
+
+
+@dataclass
+class PathPlan:
+    """
+    Outcome of one whole-seam plan (see the module docstring for breaks and cost).
+
+    :ivar q: ndarray, shape (N, 6), joint values (rad); NaN where ``ok`` is False.
+    :ivar ok: bool ndarray, shape (N,): waypoint solved (``q`` FK-verified to the model's
+        tolerance).
+    :ivar status: one of :data:`PLAN_STATUSES`; 'success' means every waypoint solved in one
+        continuous segment (from the seed, when one was given).
+    :ivar message: a sentence a user can act on.
+    :ivar cost: float, the plan's cost (rad for 'max_abs', rad^2 for 'sum_sq').
+    :ivar branch: list of N dicts (shoulder, elbow, wrist, as ``RobotModel.branch_of``), None
+        where not ``ok``.
+    :ivar winding: int ndarray, shape (N, 6): the 2 pi winding of each joint,
+        ``round((q - wrap(q)) / 2 pi)`` with ``wrap`` to (-pi, pi]; 0 where not ``ok``.
+    :ivar breaks: int ndarray, ascending waypoint indices where a new segment starts.
+    :ivar n_solutions: int ndarray, shape (N,): nodes of each waypoint (solutions within the
+        limits, windings included).
+    """
+
+    q: np.ndarray
+    ok: np.ndarray
+    status: str
+    message: str
+    cost: float
+    branch: List[Optional[dict]]
+    winding: np.ndarray
+    breaks: np.ndarray
+    n_solutions: np.ndarray
+
+    def __post_init__(self):
+        if self.status not in PLAN_STATUSES:
+            raise ValueError('unknown plan status %r' % (self.status,))
+
+    @property
+    def success(self):
+        """Tell whether every waypoint is solved in one continuous segment."""
+        return self.status == 'success'
+
+    def segments(self):
+        """
+        List the continuous segments of the plan.
+
+        :return: list of (start, stop) waypoint index pairs, ``stop`` exclusive; every
+            waypoint of a segment is ``ok``.
+        """
+        out = []
+        starts = set(self.breaks.tolist())
+        start = None
+        for i, good in enumerate(self.ok.tolist()):
+            if start is not None and (not good or i in starts):
+                out.append((start, i))
+                start = None
+            if good and start is None:
+                start = i
+        if start is not None:
+            out.append((start, len(self.ok)))
+        return out
+
+    def continuous_prefix(self):
+        """Count the waypoints from 0 on that the arm follows without a break or a gap."""
+        segs = self.segments()
+        if not segs or segs[0][0] != 0 or (self.breaks.size and self.breaks[0] == 0):
+            return 0
+        return segs[0][1]
+
+    def largest_step(self):
+        """Largest single-joint move (rad) between consecutive waypoints of one segment."""
+        best = 0.0
+        for start, stop in self.segments():
+            if stop - start > 1:
+                best = max(best, float(np.max(np.abs(np.diff(self.q[start:stop], axis=0)))))
+        return best
+
+
+def plan_path(model, Ts, seed=None, max_step=None, cost='max_abs', weights=None):
+    """
+    Plan a whole seam over every solution of every pose (see the module docstring).
+
+    :param model: RobotModel.
+    :param Ts: array-like, shape (N, 4, 4), tool poses in the base frame (m).
+    :param seed: array-like, shape (6,), rad: where the arm is before waypoint 0; None for a
+        free start.
+    :param max_step: float (rad) or None (no limit): the largest joint move of an edge.
+    :param cost: 'max_abs' or 'sum_sq'.
+    :param weights: array-like, shape (6,), >= 0, per-joint weights of the cost (default ones).
+    :return: PathPlan.
+    :raises ValueError: for a wrong shape, cost, weights or max_step (programmer errors).
+    """
+    Ts = np.asarray(Ts, dtype=float)
+    if Ts.ndim != 3 or Ts.shape[1:] != (4, 4):
+        raise ValueError('Ts must have shape (N, 4, 4), got %s' % (Ts.shape,))
+    if cost not in COSTS:
+        raise ValueError('cost must be one of %s, got %r' % (', '.join(COSTS), cost))
+    w = np.ones(6) if weights is None else np.asarray(weights, dtype=float)
+    if w.shape != (6,) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
+        raise ValueError('weights must be 6 finite numbers >= 0, got %r' % (weights,))
+    if max_step is not None and not max_step > 0.0:
+        raise ValueError('max_step must be a positive number of radians, got %r' % (max_step,))
+    seed_q = None
+    if seed is not None:
+        seed_q = np.asarray(seed, dtype=float)
+        if seed_q.shape != (6,):
+            raise ValueError('seed must have shape (6,), got %s' % (seed_q.shape,))
+    n = Ts.shape[0]
+    if seed_q is not None and not np.all(np.isfinite(seed_q)):
+        return _empty_plan(n, 'invalid_seed', 'The seed must be finite (rad), got %s.'
+                           % seed_q.tolist())
+    rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
+    layers = [model.ik_all(Ts[i]) if rigid[i] else np.zeros((0, 6)) for i in range(n)]
+    choice, breaks, total = solve_layers(layers, seed_q, max_step, cost, w)
+    return _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed_q)
+
+
+def edge_costs(A, B, max_step, cost, weights):
+    """
+    Costs and validity of every edge between two layers.
+
+    :param A: ndarray (ka, 6), rad. :param B: ndarray (kb, 6), rad.
+    :return: (cost (ka, kb), valid bool (ka, kb)).
+    """
+    d = B[None, :, :] - A[:, None, :]
+    a = np.abs(d)
+    if cost == 'max_abs':
+        c = np.max(a * weights, axis=2)
+    else:
+        c = np.sum(d * d * weights, axis=2)
+    if max_step is None:
+        return c, np.ones(c.shape, dtype=bool)
+    return c, np.max(a, axis=2) <= max_step
+
+
+def solve_layers(layers, seed, max_step, cost, weights):
+    """
+    Dynamic programming over the layers: fewest breaks, then lowest cost.
+
+    :param layers: list of N ndarrays (k_i, 6), rad (k_i may be 0).
+    :param seed: ndarray (6,) or None.
+    :return: (choice, breaks, cost): int ndarray (N,) of the chosen node per layer (-1 where
+        the layer is empty), sorted list of break indices, float total cost.
+    """
+    n = len(layers)
+    # parent[i][b]: node of layer i - 1 (>= 0), _BREAK (a break from break_from[i]) or _START.
+    parent = [None] * n
+    break_from = [None] * n
+    if seed is not None:
+        prev = (-1, seed[None, :], np.zeros(1), np.zeros(1))
+    else:
+        prev = None                      # (layer index, nodes, breaks, cost) of the last layer
+    for i, Q in enumerate(layers):
+        k = Q.shape[0]
+        if k == 0:
+            continue
+        if prev is None:
+            B, C, par = np.zeros(k), np.zeros(k), np.full(k, _START)
+        else:
+            j, P, PB, PC = prev
+            best = _lex_argmin(PB, PC)
+            break_from[i] = (j, best)
+            bB, bC = PB[best] + 1.0, PC[best]
+            if j == i - 1:
+                c, valid = edge_costs(P, Q, max_step, cost, weights)
+                Bm = np.where(valid, PB[:, None], np.inf)
+                minB = Bm.min(axis=0)
+                Cm = np.where(valid & (PB[:, None] == minB[None, :]), PC[:, None] + c, np.inf)
+                arg = np.argmin(Cm, axis=0)
+                cC = Cm[arg, np.arange(k)]
+                use_break = (minB > bB) | ((minB == bB) & (bC < cC))
+                B = np.where(use_break, bB, minB)
+                C = np.where(use_break, bC, cC)
+                par = np.where(use_break, _BREAK, arg)
+            else:
+                B, C, par = np.full(k, bB), np.full(k, bC), np.full(k, _BREAK)
+        parent[i] = par
+        prev = (i, Q, B, C)
+    choice = np.full(n, -1)
+    if prev is None or prev[0] < 0:
+        return choice, [], 0.0
+    i, _, B, C = prev
+    b = _lex_argmin(B, C)
+    total = float(C[b])
+    breaks = []
+    while i >= 0:
+        choice[i] = b
+        p = int(parent[i][b])
+        if p >= 0:
+            i, b = i - 1, p
+        elif p == _BREAK:
+            breaks.append(i)
+            i, b = break_from[i]
+        else:
+            break
+    return choice, sorted(breaks), total
+
+
+_BREAK, _START = -1, -2
+
+
+def _lex_argmin(B, C):
+    """Index of the smallest (B, C) pair, B first."""
+    idx = np.flatnonzero(B == B.min())
+    return int(idx[np.argmin(C[idx])])
+
+
+def _empty_plan(n, status, message):
+    return PathPlan(np.full((n, 6), np.nan), np.zeros(n, dtype=bool), status, message, 0.0,
+                    [None] * n, np.zeros((n, 6), dtype=int), np.zeros(0, dtype=int),
+                    np.zeros(n, dtype=int))
+
+
+def _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed):
+    n = Ts.shape[0]
+    q = np.full((n, 6), np.nan)
+    ok = choice >= 0
+    for i in np.flatnonzero(ok):
+        q[i] = layers[i][choice[i]]
+    if ok.any():
+        # ik_all verifies every row already; this states the guarantee at the plan's edge.
+        pe, oe = pose_errors(model.fk(q[ok]), Ts[ok])
+        if not (np.all(pe <= model.tolerance) and np.all(oe <= model.tolerance)):
+            raise RuntimeError('a planned configuration failed its FK check (pos %.3g m, '
+                               'rot %.3g rad)' % (pe.max(), oe.max()))
+    winding = np.zeros((n, 6), dtype=int)
+    winding[ok] = np.round((q[ok] - _wrap(q[ok])) / TWO_PI).astype(int)
+    branch = [model.branch_of(q[i]) if ok[i] else None for i in range(n)]
+    counts = np.array([L.shape[0] for L in layers], dtype=int)
+    status, message = _summary(model, Ts, rigid, ok, breaks, seed, n)
+    return PathPlan(q, ok, status, message, total, branch, winding,
+                    np.array(breaks, dtype=int), counts)
+
+
+def _summary(model, Ts, rigid, ok, breaks, seed, n):
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        invalid = np.flatnonzero(~rigid)
+        if invalid.size:
+            return 'invalid_pose', ('%d waypoint(s) are not rigid poses (first: %d); the rest '
+                                    'is planned around them.' % (invalid.size, invalid[0]))
+        unreachable = [i for i in bad.tolist()
+                       if model.ik_all(Ts[i], within_limits=False).shape[0] == 0]
+        if unreachable:
+            return 'unreachable', ('%d waypoint(s) are out of reach (first: %d), %d more have '
+                                   'no solution within the joint limits.'
+                                   % (len(unreachable), unreachable[0],
+                                      bad.size - len(unreachable)))
+        return 'joint_limits', ('%d waypoint(s) have solutions, none within the joint limits '
+                                '(first: %d).' % (bad.size, bad[0]))
+    if breaks:
+        shown = ', '.join(str(b) for b in breaks[:10]) + (', ...' if len(breaks) > 10 else '')
+        where = 'from the seed to waypoint 0' if breaks[0] == 0 and seed is not None else ''
+        return 'no_continuous', ('No continuous path covers the seam: %d break(s), at waypoint'
+                                 '(s) %s%s; the arm must reconfigure there.'
+                                 % (len(breaks), shown, ' (%s)' % where if where else ''))
+    return 'success', 'Planned all %d waypoint(s) in one continuous segment.' % n
+
+
+def _wrap(x):
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - x, TWO_PI)
