@@ -16,6 +16,10 @@ ma1400_ik:
     joint_limits:
       lower: [-2.9670597283903604, -1.5707963267948966, -3.0543261909900767, -2.6179938779914944, -0.7853981633974483, -3.490658503988659]
       upper: [2.9670597283903604, 2.705260340591211, 3.3161255787892263, 2.6179938779914944, 3.141592653589793, 3.490658503988659]
+      # Largest joint speeds (rad/s) of planned trajectories: S 220, L 200, U 220, R 185,
+      # B 164, T 610 deg/s, from the MA1400 URDF of github.com/kleinma/ma1400_sim
+      # (urdf/ma1400/ma1400.urdf.xacro). TODO: check against Yaskawa's MA1400 datasheet.
+      velocity: [3.839724354387525, 3.490658503988659, 3.839724354387525, 3.2288591161895095, 2.8623399732707004, 10.64650843716541]
     # DH angle = joint_sign * joint + joint_offset + theta_offset.
     joint_sign: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     joint_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

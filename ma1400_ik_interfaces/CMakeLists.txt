@@ -4,7 +4,9 @@ project(ma1400_ik_interfaces)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
 
 # ROS from PyPI wheels: the exported Python targets of the message packages list include
 # directories of the machine the wheels were built on (/opt/python/...). Keep only the
@@ -24,8 +26,9 @@ foreach(_target IN LISTS _imported)
 endforeach()
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "srv/PlanPath.srv"
   "srv/SolveIK.srv"
-  DEPENDENCIES geometry_msgs sensor_msgs
+  DEPENDENCIES geometry_msgs nav_msgs sensor_msgs trajectory_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>ma1400_ik_interfaces</name>
   <version>0.1.0</version>
-  <description>Service definition of the ma1400_ik node (SolveIK).</description>
+  <description>Service definition of the ma1400_ik node (SolveIK, PlanPath).</description>
   <maintainer email="ma1400_ik@example.com">ma1400_ik developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,7 +11,9 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
   <depend>sensor_msgs</depend>
+  <depend>trajectory_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

@@ -26,6 +26,12 @@ DEFAULTS = {
                            -200 * _D2R],
     'joint_limits.upper': [170 * _D2R, 155 * _D2R, 190 * _D2R, 150 * _D2R, 180 * _D2R,
                            200 * _D2R],
+    # Largest joint speeds (rad/s) for planned trajectories. S 220, L 200, U 220, R 185,
+    # B 164, T 610 deg/s, from the MA1400 URDF of github.com/kleinma/ma1400_sim
+    # (urdf/ma1400/ma1400.urdf.xacro, <limit velocity>). TODO: check against Yaskawa's MA1400
+    # datasheet, which we could not find; lower R and B than other MA-series sheets suggest.
+    'joint_limits.velocity': [220 * _D2R, 200 * _D2R, 220 * _D2R, 185 * _D2R, 164 * _D2R,
+                              610 * _D2R],
     'joint_sign': [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
     'joint_offset': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     'tool.xyz': [0.0, 0.0, 0.0],
@@ -42,7 +48,8 @@ DEFAULTS = {
 
 #: Length of each array parameter.
 _LENGTHS = {'joint_names': 6, 'dh.a': 6, 'dh.alpha': 6, 'dh.d': 6, 'dh.theta_offset': 6,
-            'joint_limits.lower': 6, 'joint_limits.upper': 6, 'joint_sign': 6,
+            'joint_limits.lower': 6, 'joint_limits.upper': 6, 'joint_limits.velocity': 6,
+            'joint_sign': 6,
             'joint_offset': 6, 'tool.xyz': 3, 'tool.quat_xyzw': 4, 'base.xyz': 3,
             'base.quat_xyzw': 4, 'home': 6}
 _CHOICES = {'solver.method': ('robust', 'paper'),
@@ -87,6 +94,9 @@ def validate_parameters(params):
     if out['max_joint_step'] < 0.0:
         raise ValueError('parameter max_joint_step must be >= 0 (0 = no limit), got %r'
                          % out['max_joint_step'])
+    if not all(v > 0.0 for v in out['joint_limits.velocity']):
+        raise ValueError('parameter joint_limits.velocity must hold speeds > 0 (rad/s), got %r'
+                         % out['joint_limits.velocity'])
     for name in ('tool.quat_xyzw', 'base.quat_xyzw'):
         norm = math.sqrt(sum(c * c for c in out[name]))
         if abs(norm - 1.0) > 1e-6:
