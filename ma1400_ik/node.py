@@ -8,6 +8,7 @@ Interfaces (relative to the node's namespace):
 - ``~/joint_solution`` (sensor_msgs/JointState, published): header.stamp = the target's.
 - ``joint_states`` (sensor_msgs/JointState, subscribed): the robot's feedback, a seed source.
 - ``~/solve_ik`` (ma1400_ik_interfaces/SolveIK, service): one-shot IK.
+- ``~/plan_path`` (ma1400_ik_interfaces/PlanPath, service): a whole seam (see ``trajectory``).
 - ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, published about once a second).
 """
 
@@ -20,7 +21,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from ma1400_ik_interfaces.srv import SolveIK
+from ma1400_ik_interfaces.srv import PlanPath, SolveIK
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
@@ -34,6 +35,7 @@ from sensor_msgs.msg import JointState
 from .conversions import joint_state_msg, q_from_joint_state, transform_from_pose_msg
 from .kinematics import RobotModel
 from .kinematics.config import DEFAULTS, validate_parameters
+from .trajectory import fill_plan_response
 
 #: IKResult.status -> SolveIK error code.
 ERROR_CODES = {
@@ -63,6 +65,7 @@ _DESCRIPTIONS = {
     'dh.d': 'DH offsets d1..d6 (m)', 'dh.theta_offset': 'DH joint-angle offsets (rad)',
     'joint_limits.lower': 'lower joint limits (rad)',
     'joint_limits.upper': 'upper joint limits (rad)',
+    'joint_limits.velocity': 'joint speed limits of planned trajectories (rad/s)',
     'joint_sign': 'DH angle = joint_sign * joint + joint_offset + theta_offset (+-1)',
     'joint_offset': 'controller-to-DH joint offsets (rad)',
     'tool.xyz': 'tool point in the flange frame (m)',
@@ -108,6 +111,8 @@ class IKNode(Node):
         self.create_subscription(PoseStamped, '~/target_pose', self._on_target, qos)
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, qos)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
+        self.create_service(PlanPath, '~/plan_path', lambda req, res: fill_plan_response(
+            self._model, self._params, self._node_seed(), req, res, self.get_logger()))
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             'ready: %s solver, a5 = %.4g m, base frame "%s", max_joint_step %.3g rad'
