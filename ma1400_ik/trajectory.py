@@ -134,8 +134,8 @@ def _fill(model, params, seed, request, response):
     if wrong:
         where = 'the path' if wrong[0] == 0 else 'waypoint %d' % (wrong[0] - 1)
         return R.INVALID_FRAME, ('%s is in frame "%s", not the base frame "%s" (no tf here: '
-                                 'send paths in the base frame)' % (where, frames[wrong[0]],
-                                                                     base))
+                                 'send paths in the base frame)'
+                                 % (where, frames[wrong[0]], base))
     Ts = np.empty((n, 4, 4))
     for i, p in enumerate(poses):
         T, problem = transform_from_pose_msg(p.pose)
@@ -148,7 +148,7 @@ def _fill(model, params, seed, request, response):
             return R.INVALID_START, 'invalid start: %s' % problem
     step = request.max_joint_step
     if not step >= 0.0:
-        return R.INVALID_PATH, 'max_joint_step must be >= 0 rad (0 = the node\'s), got %r' % step
+        return R.INVALID_PATH, 'max_joint_step must be >= 0 rad (0 = the parameter), got %r' % step
     if step == 0.0:
         step = params['max_joint_step']
     speed = request.cartesian_speed
