@@ -9,6 +9,8 @@
     ma1400-ik figures [--out docs/figures]           (every figure of docs/reproduction.md)
     ma1400-ik report                                 (the table of docs/reproduction.md)
     ma1400-ik bench
+    ma1400-ik plan seam.csv [--seed J1..J6] [--max-step RAD] [--plot out.png] [--json]
+    ma1400-ik reach --plane xz|xy|yz [--offset M] --step 0.02 --rpy-deg R P Y --plot out.png
 
 Exit codes: 0 done, 1 unreachable (or no solution), 2 bad input (one line on stderr).
 Positions in metres, joint values in radians unless ``--deg``; quaternions x, y, z, w.
@@ -102,6 +104,23 @@ def build_parser():
     figs.add_argument('--out', default='docs/figures')
     sub.add_parser('report', help='the claims table of docs/reproduction.md')
     sub.add_parser('bench', help='the solver benchmark')
+    plan = sub.add_parser('plan', help='plan a whole seam over every solution')
+    plan.add_argument('csv', help='one pose per row: x y z qx qy qz qw [t] (m, s; # comments)')
+    plan.add_argument('--seed', nargs=6, metavar='J', default=None,
+                      help='where the arm starts (rad); default: a free start')
+    plan.add_argument('--max-step', default=None,
+                      help='largest joint move between waypoints (rad; default: the config\'s '
+                      'max_joint_step, 0 = no limit)')
+    plan.add_argument('--plot', default=None, help='write the joint curves to this PNG')
+    plan.add_argument('--json', action='store_true')
+    reach = sub.add_parser('reach', help='map of the solutions within the limits over a plane')
+    reach.add_argument('--plane', choices=('xz', 'xy', 'yz'), default='xz')
+    reach.add_argument('--offset', default='0.0', help='the plane\'s coordinate (m)')
+    reach.add_argument('--step', default='0.02', help='grid step (m)')
+    reach.add_argument('--rpy-deg', nargs=3, metavar=('R', 'P', 'Y'), default=['180', '0', '0'],
+                       help='tool orientation (deg, default: pointing down)')
+    reach.add_argument('--plot', required=True, help='PNG to write')
+    reach.add_argument('--json', action='store_true', help='also print the counts as JSON')
     return parser
 
 
@@ -111,6 +130,16 @@ def load_model(path):
         raise InputError('no config/ma1400.yaml found; pass --config')
     try:
         return RobotModel.from_yaml(path)
+    except ValueError as e:
+        raise InputError('invalid config: %s' % e) from None
+
+
+def config_max_step(path):
+    """The parameter file's max_joint_step (rad; 0 = no limit)."""
+    from .kinematics.config import parameters_from_yaml, validate_parameters
+    try:
+        return validate_parameters(parameters_from_yaml(path or default_config()))[
+            'max_joint_step']
     except ValueError as e:
         raise InputError('invalid config: %s' % e) from None
 
@@ -191,12 +220,113 @@ def progress_printer(label):
     return show
 
 
+def read_seam(path):
+    """
+    Read a seam CSV: one pose per row, ``x y z qx qy qz qw [t]`` (commas or spaces).
+
+    :return: (Ts (N, 4, 4) m, t (N,) s or None).
+    :raises InputError: naming the file and line of a bad row.
+    """
+    try:
+        with open(path, 'r', encoding='utf-8') as f:
+            lines = f.read().splitlines()
+    except OSError as e:
+        raise InputError('cannot read %s: %s' % (path, e.strerror)) from None
+    rows = []
+    for k, line in enumerate(lines, 1):
+        text = line.split('#', 1)[0].replace(',', ' ').split()
+        if not text:
+            continue
+        if len(text) not in (7, 8) or (rows and len(text) != len(rows[0])):
+            raise InputError('%s line %d: expected x y z qx qy qz qw [t] (7 or 8 numbers, the '
+                             'same on every row), got %d' % (path, k, len(text)))
+        values = numbers(text, len(text), '%s line %d' % (path, k))
+        norm = float(np.linalg.norm(values[3:7]))
+        if abs(norm - 1.0) > 1e-6:
+            raise InputError('%s line %d: the quaternion must have unit length, got norm %.9g'
+                             % (path, k, norm))
+        rows.append(values)
+    if not rows:
+        raise InputError('%s holds no poses' % path)
+    data = np.array(rows)
+    Ts = np.array([make_transform(r[:3], quat_xyzw_to_matrix(r[3:7] / np.linalg.norm(r[3:7])))
+                   for r in data])
+    return Ts, (data[:, 7] if data.shape[1] == 8 else None)
+
+
+def cmd_plan(model, args, max_joint_step):
+    import time
+    Ts, t = read_seam(args.csv)
+    seed = None if args.seed is None else numbers(args.seed, 6, '--seed')
+    step = max_joint_step if args.max_step is None else numbers([args.max_step], 1,
+                                                                 '--max-step')[0]
+    if step < 0.0:
+        raise InputError('--max-step must be >= 0 rad (0 = no limit), got %r' % step)
+    start = time.perf_counter()
+    plan = model.plan_path(Ts, seed=seed, max_step=step if step > 0.0 else None)
+    seconds = time.perf_counter() - start
+    solved = int(plan.ok.sum())
+    summary = {'status': plan.status, 'message': plan.message, 'waypoints': len(Ts),
+               'solved': solved, 'solved_fraction': solved / len(Ts),
+               'continuous_prefix': plan.continuous_prefix(), 'breaks': plan.breaks.tolist(),
+               'largest_joint_step': plan.largest_step(), 'cost': plan.cost,
+               'plan_seconds': seconds,
+               'seam_seconds': None if t is None else float(t[-1] - t[0])}
+    if args.plot:
+        from .plan_plots import plan_figure
+        plan_figure(model, plan, args.plot, title=os.path.basename(args.csv))
+    if args.json:
+        summary['q'] = [q.tolist() if ok else None for q, ok in zip(plan.q, plan.ok)]
+        print(json.dumps(summary))
+    else:
+        print('%s: %s' % (plan.status, plan.message))
+        print('  solved %d of %d waypoints (%.1f %%), continuous from waypoint 0: %d'
+              % (solved, len(Ts), 100.0 * solved / len(Ts), summary['continuous_prefix']))
+        print('  breaks: %d%s' % (plan.breaks.size, (' at ' + ', '.join(
+            str(b) for b in plan.breaks[:20].tolist())) if plan.breaks.size else ''))
+        print('  largest joint step %.4f rad, cost %.4f, planned in %.2f s'
+              % (summary['largest_joint_step'], plan.cost, seconds)
+              + ('' if t is None else ', seam %.2f s long' % summary['seam_seconds']))
+        if args.plot:
+            print('  plot: %s' % args.plot)
+    return 0 if plan.success else 1
+
+
+def cmd_reach(model, args):
+    from .plan_plots import reach_figure, reach_grid
+    step = numbers([args.step], 1, '--step')[0]
+    if not 0.001 <= step <= 1.0:
+        raise InputError('--step must be in [0.001, 1] m, got %r' % step)
+    offset = numbers([args.offset], 1, '--offset')[0]
+    rpy = numbers(args.rpy_deg, 3, '--rpy-deg')
+    R = rpy_to_matrix(*np.radians(rpy))
+    try:
+        from tqdm import tqdm
+
+        def progress(items, total):
+            return tqdm(items, total=total, desc='reach', unit='pose', file=sys.stderr,
+                        disable=None)
+    except ImportError:
+        progress = None
+    u, v, counts = reach_grid(model, args.plane, step, R, offset, progress)
+    title = ('solutions within the limits, plane %s at %g m, tool rpy (%g, %g, %g) deg, '
+             'step %g m' % (args.plane, offset, rpy[0], rpy[1], rpy[2], step))
+    reach_figure(u, v, counts, args.plane, args.plot, title)
+    if args.json:
+        print(json.dumps({'plane': args.plane, 'u': u.tolist(), 'v': v.tolist(),
+                          'counts': counts.tolist()}))
+    else:
+        print('%d of %d grid points reachable (up to %d solutions); plot: %s'
+              % (int(np.count_nonzero(counts)), counts.size, int(counts.max()), args.plot))
+    return 0
+
+
 def main(argv=None):
     try:
         args = build_parser().parse_args(argv)
         if args.command is None:
             raise InputError('a command is required: fk, solve, plot-error, sweep, figures, '
-                             'report or bench')
+                             'report, bench, plan or reach')
         if args.command == 'bench':
             from . import bench
             bench.main([])
@@ -206,6 +336,10 @@ def main(argv=None):
             return cmd_fk(model, args)
         if args.command == 'solve':
             return cmd_solve(model, args)
+        if args.command == 'plan':
+            return cmd_plan(model, args, config_max_step(getattr(args, 'config', None)))
+        if args.command == 'reach':
+            return cmd_reach(model, args)
         from . import figures
         if args.command == 'plot-error':
             if not args.all_cases and args.case is None:

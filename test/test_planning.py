@@ -181,12 +181,11 @@ def brute_force(layers, seed, max_step, cost, weights):
     if seed is not None:
         c, valid = edge_costs(seed[None], layers[0], max_step, cost, weights)
         breaks += ~valid[0, combos[:, 0]]
-        total += np.where(valid[0, combos[:, 0]], c[0, combos[:, 0]], 0.0)
+        total += c[0, combos[:, 0]]
     for i in range(1, len(layers)):
         c, valid = edge_costs(layers[i - 1], layers[i], max_step, cost, weights)
-        v = valid[combos[:, i - 1], combos[:, i]]
-        breaks += ~v
-        total += np.where(v, c[combos[:, i - 1], combos[:, i]], 0.0)
+        breaks += ~valid[combos[:, i - 1], combos[:, i]]
+        total += c[combos[:, i - 1], combos[:, i]]
     fewest = breaks.min()
     return int(fewest), float(total[breaks == fewest].min())
 
@@ -237,18 +236,28 @@ def test_the_dynamic_programme_is_optimal_on_random_node_clouds(cost):
         steps = np.arange(1, len(Q))
         valid = d[1][steps - 1, steps - 1]
         assert sorted(np.flatnonzero(~valid) + 1) == breaks     # breaks are real gaps
-        assert abs(np.sum(d[0][steps - 1, steps - 1][valid]) - total) <= COST_TOL
+        assert abs(np.sum(d[0][steps - 1, steps - 1]) - total) <= COST_TOL
 
 
-def test_the_plan_cost_is_the_cost_of_its_own_segments(any_model):
+def test_the_plan_cost_is_the_cost_of_its_own_moves(any_model):
     model = any_model
     q0 = start_near_t_limit(model)
     Ts = torch_rotation(model, q0, 720.0, 121)
+    Ts[50, :3, 3] += 10.0         # a gap: the move across it counts as well
     plan = model.plan_path(Ts, seed=q0, max_step=0.2)
-    steps = [(q0[None], plan.q[:1])] if 0 not in plan.breaks else []
-    steps += [(plan.q[a:b][:-1], plan.q[a:b][1:]) for a, b in plan.segments()]
-    own = sum(float(np.sum(np.max(np.abs(y - x), axis=1))) for x, y in steps)
-    assert abs(own - plan.cost) <= COST_TOL
+    assert plan.breaks.size >= 2
+    assert abs(path_cost(np.vstack([q0, plan.q[plan.ok]])) - plan.cost) <= COST_TOL
+
+
+def test_a_reconfiguration_stays_on_the_branch_and_unwinds_t(any_model):
+    model = any_model
+    q0 = start_near_t_limit(model)
+    Ts = torch_rotation(model, q0, 300.0, 301)
+    plan = model.plan_path(Ts, seed=q0, max_step=0.1, cost='sum_sq')
+    b = int(plan.breaks[0])
+    jump = plan.q[b] - plan.q[b - 1] if b else plan.q[0] - q0
+    # The cheapest reconfiguration turns T back by one winding and moves nothing else much.
+    assert abs(abs(jump[5]) - 2.0 * np.pi) < 0.1 and np.max(np.abs(jump[:5])) < 0.1
 
 
 # ------------------------------------------------------------------ agreement with ik_path

@@ -20,10 +20,12 @@ winding, change branch...). Nothing is interpolated across it:
 - With a seed, waypoint 0 is a break when no solution of pose 0 is within ``max_step`` of
   the seed (the arm cannot start the seam from where it is).
 
-Cost. The sum over every edge inside the segments (with a seed, the move from the seed to
-waypoint 0 too, unless that is a break) of the edge cost: the largest weighted joint move
+Cost. The sum over every move between consecutive solved waypoints (with a seed, from the
+seed to the first one too) of the move's cost: the largest weighted joint move
 ``max_j w_j |dq_j|`` (``'max_abs'``, rad) or the weighted sum of squares ``sum_j w_j dq_j^2``
-(``'sum_sq'``, rad^2). The reconfiguration moves at breaks are not part of the cost.
+(``'sum_sq'``, rad^2). The moves at breaks count as the straight joint move from ``q[i - 1]``
+to ``q[i]``, so among plans with as few breaks the reconfigurations are kept small too (the
+real reconfiguration motion is not planned here).
 """
 
 from dataclasses import dataclass
@@ -185,9 +187,9 @@ def solve_layers(layers, seed, max_step, cost, weights):
         the layer is empty), sorted list of break indices, float total cost.
     """
     n = len(layers)
-    # parent[i][b]: node of layer i - 1 (>= 0), _BREAK (a break from break_from[i]) or _START.
-    parent = [None] * n
-    break_from = [None] * n
+    # Per solved layer i: parent[i][b] is the node of layer source[i] that b comes from
+    # (_START: a free start), jumped[i][b] whether that move is a break.
+    parent, jumped, source = [None] * n, [None] * n, [None] * n
     if seed is not None:
         prev = (-1, seed[None, :], np.zeros(1), np.zeros(1))
     else:
@@ -197,26 +199,31 @@ def solve_layers(layers, seed, max_step, cost, weights):
         if k == 0:
             continue
         if prev is None:
-            B, C, par = np.zeros(k), np.zeros(k), np.full(k, _START)
+            B, C = np.zeros(k), np.zeros(k)
+            par, jump = np.full(k, _START), np.zeros(k, dtype=bool)
         else:
             j, P, PB, PC = prev
-            best = _lex_argmin(PB, PC)
-            break_from[i] = (j, best)
-            bB, bC = PB[best] + 1.0, PC[best]
+            c, valid = edge_costs(P, Q, max_step, cost, weights)
+            cols = np.arange(k)
+            # A break: from a node with the fewest breaks so far, by any move, costed too.
+            fewest = PB.min()
+            Cb = np.where((PB == fewest)[:, None], PC[:, None] + c, np.inf)
+            arg_b = np.argmin(Cb, axis=0)
+            bB, bC = fewest + 1.0, Cb[arg_b, cols]
             if j == i - 1:
-                c, valid = edge_costs(P, Q, max_step, cost, weights)
-                Bm = np.where(valid, PB[:, None], np.inf)
-                minB = Bm.min(axis=0)
+                # Continuing: along an edge, fewest breaks first, then the cost.
+                minB = np.where(valid, PB[:, None], np.inf).min(axis=0)
                 Cm = np.where(valid & (PB[:, None] == minB[None, :]), PC[:, None] + c, np.inf)
                 arg = np.argmin(Cm, axis=0)
-                cC = Cm[arg, np.arange(k)]
-                use_break = (minB > bB) | ((minB == bB) & (bC < cC))
-                B = np.where(use_break, bB, minB)
-                C = np.where(use_break, bC, cC)
-                par = np.where(use_break, _BREAK, arg)
-            else:
-                B, C, par = np.full(k, bB), np.full(k, bC), np.full(k, _BREAK)
-        parent[i] = par
+                cC = Cm[arg, cols]
+                jump = (minB > bB) | ((minB == bB) & (bC < cC))
+                B = np.where(jump, bB, minB)
+                C = np.where(jump, bC, cC)
+                par = np.where(jump, arg_b, arg)
+            else:                        # after an unsolved waypoint: only breaks
+                B, C, par, jump = np.full(k, bB), bC, arg_b, np.ones(k, dtype=bool)
+            source[i] = j
+        parent[i], jumped[i] = par, jump
         prev = (i, Q, B, C)
     choice = np.full(n, -1)
     if prev is None or prev[0] < 0:
@@ -228,17 +235,15 @@ def solve_layers(layers, seed, max_step, cost, weights):
     while i >= 0:
         choice[i] = b
         p = int(parent[i][b])
-        if p >= 0:
-            i, b = i - 1, p
-        elif p == _BREAK:
-            breaks.append(i)
-            i, b = break_from[i]
-        else:
+        if p == _START:
             break
+        if jumped[i][b]:
+            breaks.append(i)
+        i, b = source[i], p
     return choice, sorted(breaks), total
 
 
-_BREAK, _START = -1, -2
+_START = -1
 
 
 def _lex_argmin(B, C):
