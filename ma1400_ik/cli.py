@@ -109,13 +109,14 @@ def build_parser():
     plan.add_argument('--seed', nargs=6, metavar='J', default=None,
                       help='where the arm starts (rad); default: a free start')
     plan.add_argument('--max-step', default=None,
-                      help='largest joint move between waypoints (rad; default: the config\'s '
-                      'max_joint_step, 0 = no limit)')
+                      help='largest joint move between waypoints (rad; default: max_joint_step '
+                      'of the config, 0 = no limit)')
     plan.add_argument('--plot', default=None, help='write the joint curves to this PNG')
     plan.add_argument('--json', action='store_true')
     reach = sub.add_parser('reach', help='map of the solutions within the limits over a plane')
     reach.add_argument('--plane', choices=('xz', 'xy', 'yz'), default='xz')
-    reach.add_argument('--offset', default='0.0', help='the plane\'s coordinate (m)')
+    reach.add_argument('--offset', default='0.0',
+                       help='coordinate of the plane along its normal (m)')
     reach.add_argument('--step', default='0.02', help='grid step (m)')
     reach.add_argument('--rpy-deg', nargs=3, metavar=('R', 'P', 'Y'), default=['180', '0', '0'],
                        help='tool orientation (deg, default: pointing down)')
@@ -135,7 +136,7 @@ def load_model(path):
 
 
 def config_max_step(path):
-    """The parameter file's max_joint_step (rad; 0 = no limit)."""
+    """Read max_joint_step (rad; 0 = no limit) from the parameter file."""
     from .kinematics.config import parameters_from_yaml, validate_parameters
     try:
         return validate_parameters(parameters_from_yaml(path or default_config()))[
@@ -258,8 +259,9 @@ def cmd_plan(model, args, max_joint_step):
     import time
     Ts, t = read_seam(args.csv)
     seed = None if args.seed is None else numbers(args.seed, 6, '--seed')
-    step = max_joint_step if args.max_step is None else numbers([args.max_step], 1,
-                                                                 '--max-step')[0]
+    step = max_joint_step
+    if args.max_step is not None:
+        step = numbers([args.max_step], 1, '--max-step')[0]
     if step < 0.0:
         raise InputError('--max-step must be >= 0 rad (0 = no limit), got %r' % step)
     start = time.perf_counter()

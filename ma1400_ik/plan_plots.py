@@ -83,7 +83,8 @@ def reach_grid(model, plane, step, R, offset=0.0, progress=None):
     loop = cells if progress is None else progress(cells, len(cells))
     for iv, iu in loop:
         T[a, 3], T[b, 3] = u[iu], v[iv]
-        counts[iv, iu] = model.ik_all(T).shape[0]
+        if np.linalg.norm(T[:3, 3] - centre) <= reach:     # beyond it: out of reach
+            counts[iv, iu] = model.ik_all(T).shape[0]
     return u, v, counts
 
 
