@@ -78,6 +78,7 @@ def main(argv=None):
     node_proc = subprocess.Popen([find_executable(), '--ros-args', '--params-file', config])
     try:
         report = stream(model, Ts, args.rate)
+        report += '\n' + plan_demo(model)
     finally:
         node_proc.send_signal(signal.SIGINT)
         try:
@@ -217,6 +218,60 @@ def format_report(model, Ts, answers, response):
         lines.append('    %-3d %-22s' % (k, '%s/%s/%s' % (b['shoulder'], b['elbow'], b['wrist']))
                      + ''.join('%9.2f' % math.degrees(v) for v in q) + '   %.1e' % pe)
     lines.append("    (joint values in degrees, nearest to the node's seed first)")
+    return '\n'.join(lines)
+
+
+def plan_demo(model, degrees=300.0, n=301, max_step=0.1):
+    """
+    Plan a torch turn the greedy chain cannot follow through ``~/plan_path``; a report.
+
+    The torch turns ``degrees`` about its own axis, starting 10 deg below the T limit: the
+    chain (``ik_path`` from there) runs into the limit, the planner starts T a winding lower.
+    """
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from ma1400_ik_interfaces.srv import PlanPath
+    from rclpy.node import Node
+
+    q0 = np.array([0.1, 0.5, -0.2, 0.2, 1.0, model.qlim[5, 1] - math.radians(10.0)])
+    Q = np.repeat(q0[None], n, axis=0)
+    Q[:, 5] += np.radians(np.linspace(0.0, degrees, n))
+    Ts = model.fk(Q)
+    _, ok = model.ik_path(Ts, q0, max_step=max_step)
+    chain = int(np.argmin(ok)) if not ok.all() else n
+    request = PlanPath.Request(max_joint_step=max_step, free_start=True)
+    request.path.header.frame_id = 'base_link'
+    request.path.poses = [pose_msg(PoseStamped, T) for T in Ts]
+    for i, msg in enumerate(request.path.poses):        # 100 deg/s of T
+        msg.header.stamp.sec, msg.header.stamp.nanosec = i // 100, (i % 100) * 10000000
+    rclpy.init()
+    client = Node('ma1400_ik_demo_planner')
+    try:
+        srv = client.create_client(PlanPath, '/ma1400_ik/plan_path')
+        if not srv.wait_for_service(timeout_sec=10.0):
+            return '  plan_path: the service did not come up'
+        start = time.perf_counter()
+        future = srv.call_async(request)
+        rclpy.spin_until_future_complete(client, future, timeout_sec=60.0)
+        seconds = time.perf_counter() - start
+        r = future.result()
+    finally:
+        client.destroy_node()
+        rclpy.try_shutdown()
+    if r is None:
+        return '  plan_path: no answer'
+    lines = ['ma1400_ik demo: a %g deg torch turn about the tool axis, from T = %.0f deg (10 '
+             'deg below its limit), max_joint_step %g rad'
+             % (degrees, math.degrees(q0[5]), max_step),
+             '  greedy chain (ik_path from the start): fraction %.3f (%d of %d poses)'
+             % (chain / n, chain, n),
+             '  plan_path service: fraction %.3f, %d break(s), code %d, %.2f s round trip'
+             % (r.fraction, len(r.breaks), r.error_code, seconds),
+             '    %s' % r.message]
+    if r.trajectory.points:
+        lines.append('    T runs from %.1f to %.1f deg: the plan starts it a winding lower'
+                     % (math.degrees(r.trajectory.points[0].positions[5]),
+                        math.degrees(r.trajectory.points[-1].positions[5])))
     return '\n'.join(lines)
 
 

@@ -13,9 +13,11 @@ waypoint 0 becomes a ``trajectory_msgs/JointTrajectory``:
 - Velocities. Central finite differences of the positions over those times,
   ``(q[i + 1] - q[i - 1]) / (t[i + 1] - t[i - 1])``, and zero at the first and last point;
   with every interval within the speed limits, so is every velocity.
-- The trajectory's first point is waypoint 0's solution (within ``max_joint_step`` of the
-  start state when there is one). It stops before the first break or unsolved waypoint;
-  ``fraction`` is its share of the path, as MoveIt's ``compute_cartesian_path`` reports.
+- The trajectory's first point is waypoint 0's solution, within ``max_joint_step`` of the
+  start state (the request's ``start``, else the node's seed); with ``free_start``, or when
+  the node has no seed, the plan may begin anywhere. It stops before the first break or
+  unsolved waypoint; ``fraction`` is its share of the path, as MoveIt's
+  ``compute_cartesian_path`` reports.
 """
 
 import array
@@ -142,7 +144,9 @@ def _fill(model, params, seed, request, response):
         if problem is not None:
             return R.INVALID_POSE, 'waypoint %d: %s' % (i, problem)
         Ts[i] = T
-    if request.start.name or request.start.position:
+    if request.free_start:
+        seed = None
+    elif request.start.name or request.start.position:
         seed, problem = q_from_joint_state(request.start, params['joint_names'])
         if problem is not None:
             return R.INVALID_START, 'invalid start: %s' % problem

@@ -150,6 +150,16 @@ def test_a_start_at_the_t_limit_gets_breaks_and_the_prefix(planner):
         assert np.max(np.abs(Q[0] - q0)) <= 0.1
 
 
+def test_a_free_start_ignores_the_start_state(planner):
+    q0, Ts = torch_turn_from_t_limit(301)
+    request = request_of(Ts, dt=0.01, start=q0)
+    request.free_start = True
+    r = planner(request)
+    assert r.success and r.fraction == 1.0, r.message
+    t, Q, V = check_trajectory(r.trajectory, Ts)
+    assert abs(Q[0, 5] - q0[5]) > math.pi      # T starts a winding below the seed's
+
+
 def test_an_unreachable_waypoint_gives_no_solution_and_the_prefix(planner):
     q0, Ts = torch_turn_from_t_limit(40, degrees=40.0)
     Ts[25, :3, 3] += 10.0
