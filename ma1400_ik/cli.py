@@ -9,7 +9,8 @@
     ma1400-ik figures [--out docs/figures]           (every figure of docs/reproduction.md)
     ma1400-ik report                                 (the table of docs/reproduction.md)
     ma1400-ik bench
-    ma1400-ik plan seam.csv [--seed J1..J6] [--max-step RAD] [--plot out.png] [--json]
+    ma1400-ik plan seam.csv [--seed J1..J6] [--max-step RAD] [--cost max_abs|sum_sq]
+                  [--plot out.png] [--json]
     ma1400-ik reach --plane xz|xy|yz [--offset M] --step 0.02 --rpy-deg R P Y --plot out.png
 
 Exit codes: 0 done, 1 unreachable (or no solution), 2 bad input (one line on stderr).
@@ -111,6 +112,8 @@ def build_parser():
     plan.add_argument('--max-step', default=None,
                       help='largest joint move between waypoints (rad; default: max_joint_step '
                       'of the config, 0 = no limit)')
+    plan.add_argument('--cost', choices=('max_abs', 'sum_sq'), default='max_abs',
+                      help='per step: largest joint move, or sum of squares')
     plan.add_argument('--plot', default=None, help='write the joint curves to this PNG')
     plan.add_argument('--json', action='store_true')
     reach = sub.add_parser('reach', help='map of the solutions within the limits over a plane')
@@ -265,7 +268,8 @@ def cmd_plan(model, args, max_joint_step):
     if step < 0.0:
         raise InputError('--max-step must be >= 0 rad (0 = no limit), got %r' % step)
     start = time.perf_counter()
-    plan = model.plan_path(Ts, seed=seed, max_step=step if step > 0.0 else None)
+    plan = model.plan_path(Ts, seed=seed, max_step=step if step > 0.0 else None,
+                           cost=args.cost)
     seconds = time.perf_counter() - start
     solved = int(plan.ok.sum())
     summary = {'status': plan.status, 'message': plan.message, 'waypoints': len(Ts),

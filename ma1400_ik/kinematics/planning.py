@@ -280,6 +280,15 @@ def _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed):
 
 
 def _summary(model, Ts, rigid, ok, breaks, seed, n):
+    status, message = _status(model, Ts, rigid, ok, breaks, seed, n)
+    if status not in ('success', 'no_continuous') and ok.any():
+        first = int(np.flatnonzero(ok)[0])
+        message += ' The plan has %d segment(s), %d break(s).' % (
+            len(breaks) + (0 if first in breaks else 1), len(breaks))
+    return status, message
+
+
+def _status(model, Ts, rigid, ok, breaks, seed, n):
     bad = np.flatnonzero(~ok)
     if bad.size:
         invalid = np.flatnonzero(~rigid)
