@@ -23,6 +23,10 @@ ma1400_ik:
     joint_limits:
       lower: [-2.9670597283903604, -1.5707963267948966, -1.4486232791552935, -2.6179938779914944, -2.356194490192345, -3.490658503988659]
       upper: [2.9670597283903604, 2.705260340591211, 1.6057029118347832, 2.6179938779914944, 1.5707963267948966, 3.490658503988659]
+      # Largest joint speeds (rad/s) of planned trajectories: S 220, L 200, U 220, R 185,
+      # B 164, T 610 deg/s, from the MA1400 model of kleinma/ma1400_sim
+      # (urdf/ma1400/ma1400.urdf.xacro); not yet checked against Yaskawa's datasheet.
+      velocity: [3.839724354387525, 3.490658503988659, 3.839724354387525, 3.2288591161895095, 2.8623399732707004, 10.64650843716541]
     # DH angle = joint_sign * joint + joint_offset + theta_offset. The ROS-Industrial
     # Motoman convention that MotoROS2 reports: zero = upright, forearm horizontal, wrist
     # straight; axes S +z, L +y, U -y, R -x, B -y, T -x. For B = 0 at the flange

@@ -8,6 +8,7 @@ Interfaces (relative to the node's namespace):
 - ``~/joint_solution`` (sensor_msgs/JointState, published): header.stamp = the target's.
 - ``joint_states`` (sensor_msgs/JointState, subscribed): the robot's feedback, a seed source.
 - ``~/solve_ik`` (ma1400_ik_interfaces/SolveIK, service): one-shot IK.
+- ``~/plan_path`` (ma1400_ik_interfaces/PlanPath, service): a whole seam (see ``trajectory``).
 - ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, published about once a second): the
   solves of the last ``diagnostics.WINDOW`` seconds.
 
@@ -25,7 +26,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
-from ma1400_ik_interfaces.srv import SolveIK
+from ma1400_ik_interfaces.srv import PlanPath, SolveIK
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -39,6 +40,7 @@ from .conversions import joint_state_msg, q_from_joint_state, quote, transform_f
 from .diagnostics import SolveWindow
 from .kinematics import RobotModel
 from .kinematics.parameters import DEFAULTS, PARAMETERS, validate_parameters
+from .trajectory import fill_plan_response
 
 #: IKResult.status -> SolveIK error code.
 ERROR_CODES = {
@@ -98,6 +100,7 @@ class IKNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_joint_states,
                                  JOINT_STATES_QOS)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
+        self.create_service(PlanPath, '~/plan_path', self._on_plan_path)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             'ready: %s solver, a5 = %.4g m, base frame %s, max_joint_step %.3g rad'
@@ -182,6 +185,14 @@ class IKNode(Node):
             self.get_logger().warning(text)
         except Exception:               # a logger torn down mid-shutdown must not raise
             pass
+
+    def _on_plan_path(self, request, response):
+        try:
+            seed = self._node_seed()
+        except Exception:               # the planner then starts free; it never raises
+            seed = None
+        return fill_plan_response(self._model, self._params, seed, request, response,
+                                  lambda text: self._warn('plan_path', text, 1.0))
 
     def _on_target(self, msg):
         start = time.perf_counter()

@@ -72,14 +72,12 @@ def urdf_text(model, robot_name='ma1400', base_frame='base_link', velocity=None)
     :param model: RobotModel.
     :param robot_name: str, the ``<robot name>``.
     :param base_frame: str, the root link (the frame of the node's targets).
-    :param velocity: array-like, shape (6,), joint speed limits (rad/s), or None to write
-        the model's ``qd_max`` when it has one, else 0 (unknown).
+    :param velocity: array-like, shape (6,), joint speed limits (rad/s)
+        (``joint_limits.velocity``), or None to write 0 (unknown).
     :return: str.
     """
     dh = model.dh
     names = model.joint_names
-    if velocity is None:
-        velocity = getattr(model, 'qd_max', None)
     velocity = np.zeros(6) if velocity is None else np.asarray(velocity, dtype=float)
     shift = model.joint_offset + dh.theta_offset
     links = [base_frame] + [link_name(n, k) for k, n in enumerate(names)]

@@ -12,6 +12,7 @@ import math
 import os
 
 from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.config import parameters_from_yaml, validate_parameters
 from ma1400_ik.urdf import rpy_of, urdf_text
 import numpy as np
 import pytest
@@ -112,13 +113,11 @@ def _rz(t):
 
 @pytest.mark.parametrize('name', ['ma1400', 'wu2015'])
 def test_shipped_urdf_is_generated_from_its_config(name):
-    model = RobotModel.from_yaml(os.path.join(HERE, '..', 'config', name + '.yaml'))
+    path = os.path.join(HERE, '..', 'config', name + '.yaml')
+    velocity = validate_parameters(parameters_from_yaml(path))['joint_limits.velocity']
     with open(os.path.join(URDF_DIR, name + '.urdf'), encoding='utf-8') as f:
-        assert f.read() == urdf_text(model, robot_name=name, velocity=_velocity(model))
-
-
-def _velocity(model):
-    return getattr(model, 'qd_max', None)
+        assert f.read() == urdf_text(RobotModel.from_yaml(path), robot_name=name,
+                                     velocity=velocity)
 
 
 @pytest.mark.parametrize('name', ['ma1400', 'wu2015'])

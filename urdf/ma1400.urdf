@@ -15,42 +15,42 @@
     <child link="link_1_s"/>
     <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="0.0" velocity="0.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="0.0" velocity="3.839724354387525"/>
   </joint>
   <joint name="joint_2_l" type="revolute">
     <parent link="link_1_s"/>
     <child link="link_2_l"/>
     <origin xyz="0.15 0.0 0.45" rpy="-1.5707963267948966 -1.5707963267948966 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-1.5707963267948966" upper="2.705260340591211" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="2.705260340591211" effort="0.0" velocity="3.490658503988659"/>
   </joint>
   <joint name="joint_3_u" type="revolute">
     <parent link="link_2_l"/>
     <child link="link_3_u"/>
     <origin xyz="0.614 0.0 0.0" rpy="0.0 0.0 0.0"/>
     <axis xyz="0 0 -1.0"/>
-    <limit lower="-1.4486232791552935" upper="1.6057029118347832" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.4486232791552935" upper="1.6057029118347832" effort="0.0" velocity="3.839724354387525"/>
   </joint>
   <joint name="joint_4_r" type="revolute">
     <parent link="link_3_u"/>
     <child link="link_4_r"/>
     <origin xyz="0.2 0.0 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 -1.0"/>
-    <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="0.0" velocity="0.0"/>
+    <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="0.0" velocity="3.2288591161895095"/>
   </joint>
   <joint name="joint_5_b" type="revolute">
     <parent link="link_4_r"/>
     <child link="link_5_b"/>
     <origin xyz="0.0 0.0 0.64" rpy="1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 -1.0"/>
-    <limit lower="-2.356194490192345" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-2.356194490192345" upper="1.5707963267948966" effort="0.0" velocity="2.8623399732707004"/>
   </joint>
   <joint name="joint_6_t" type="revolute">
     <parent link="link_5_b"/>
     <child link="link_6_t"/>
     <origin xyz="0.03 0.0 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 -1.0"/>
-    <limit lower="-3.490658503988659" upper="3.490658503988659" effort="0.0" velocity="0.0"/>
+    <limit lower="-3.490658503988659" upper="3.490658503988659" effort="0.0" velocity="10.64650843716541"/>
   </joint>
   <joint name="link_6_t-flange" type="fixed">
     <parent link="link_6_t"/>

@@ -15,42 +15,42 @@
     <child link="link_1_s"/>
     <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="0.0" velocity="0.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="0.0" velocity="3.839724354387525"/>
   </joint>
   <joint name="joint_2_l" type="revolute">
     <parent link="link_1_s"/>
     <child link="link_2_l"/>
     <origin xyz="0.15 0.0 0.555" rpy="-1.5707963267948966 -1.5707963267948966 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-1.5707963267948966" upper="2.705260340591211" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="2.705260340591211" effort="0.0" velocity="3.490658503988659"/>
   </joint>
   <joint name="joint_3_u" type="revolute">
     <parent link="link_2_l"/>
     <child link="link_3_u"/>
     <origin xyz="0.76 0.0 0.0" rpy="0.0 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-3.0543261909900767" upper="3.3161255787892263" effort="0.0" velocity="0.0"/>
+    <limit lower="-3.0543261909900767" upper="3.3161255787892263" effort="0.0" velocity="3.839724354387525"/>
   </joint>
   <joint name="joint_4_r" type="revolute">
     <parent link="link_3_u"/>
     <child link="link_4_r"/>
     <origin xyz="0.22 0.0 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="0.0" velocity="0.0"/>
+    <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="0.0" velocity="3.2288591161895095"/>
   </joint>
   <joint name="joint_5_b" type="revolute">
     <parent link="link_4_r"/>
     <child link="link_5_b"/>
     <origin xyz="0.0 0.0 0.87" rpy="1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-0.7853981633974483" upper="3.141592653589793" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="3.141592653589793" effort="0.0" velocity="2.8623399732707004"/>
   </joint>
   <joint name="joint_6_t" type="revolute">
     <parent link="link_5_b"/>
     <child link="link_6_t"/>
     <origin xyz="0.045 0.0 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-3.490658503988659" upper="3.490658503988659" effort="0.0" velocity="0.0"/>
+    <limit lower="-3.490658503988659" upper="3.490658503988659" effort="0.0" velocity="10.64650843716541"/>
   </joint>
   <joint name="link_6_t-flange" type="fixed">
     <parent link="link_6_t"/>

@@ -83,6 +83,8 @@ _SPECS = (
                   'lower joint limits (rad)', length=6),
     ParameterSpec('joint_limits.upper', list(MA1400['joint_limits.upper']),
                   'upper joint limits (rad)', length=6),
+    ParameterSpec('joint_limits.velocity', list(MA1400['joint_limits.velocity']),
+                  'joint speed limits of planned trajectories (rad/s, > 0)', length=6),
     ParameterSpec('joint_sign', list(MA1400['joint_sign']),
                   'DH angle = joint_sign * joint + joint_offset + theta_offset (+-1)', length=6),
     ParameterSpec('joint_offset', list(MA1400['joint_offset']),
@@ -151,6 +153,10 @@ def validate_parameters(params):
         if lo > hi:
             raise ValueError('joint limits of %s have lower %.6g > upper %.6g rad'
                              % (_REPR.repr(out['joint_names'][j]), lo, hi))
+    for j, speed in enumerate(out['joint_limits.velocity']):
+        if not speed > 0.0:
+            raise ValueError('joint_limits.velocity of %s must be > 0 rad/s, got %.6g'
+                             % (_REPR.repr(out['joint_names'][j]), speed))
     return out
 
 

@@ -29,7 +29,9 @@ THETA_OFFSET = [0.0, -90 * _D2R, 0.0, 0.0, 0.0, 0.0]
 # - RoboDK's MA1400 model as modified DH in SaltworkerMLU/robotkinematicscatalogue,
 #   robotkinematicscatalogue/inversekinematics/__6DOF/__industrialRobots/Motoman_MA1400.py
 #   (its d1 is written 450 - 450: base at axis 2 height; 450 mm is the column height);
-# - CloPeMa's clopema_ma1400_kinematics (CTU Prague, 2013; real MA1400 arms under ROS).
+# - CloPeMa's clopema_ma1400_kinematics (CTU Prague, 2013; real MA1400 arms under ROS);
+# - the MA1400 URDF of kleinma/ma1400_sim (urdf/ma1400/ma1400.urdf.xacro): its joint
+#   origins are 450, 150, 614, 200, 640 (571 + 69), 30 and 200 mm apart.
 # Joint convention: ROS-Industrial Motoman (ros-industrial/motoman, e.g.
 # motoman_ma2010_support/urdf/ma2010_macro.xacro): at zero the arm stands upright, forearm
 # horizontal, wrist straight; axes S +z, L +y, U -y, R -x, B -y, T -x, hence
@@ -58,6 +60,12 @@ MA1400 = {
                            -200 * _D2R],
     'joint_limits.upper': [170 * _D2R, 155 * _D2R, 92 * _D2R, 150 * _D2R, 90 * _D2R,
                            200 * _D2R],
+    # Largest joint speeds (rad/s) of planned trajectories: S 220, L 200, U 220, R 185,
+    # B 164, T 610 deg/s, from the MA1400 model of kleinma/ma1400_sim
+    # (urdf/ma1400/ma1400.urdf.xacro, whose link offsets also give the lengths above:
+    # 450, 150, 614, 200, 640, 30, 200 mm). Not yet checked against Yaskawa's datasheet.
+    'joint_limits.velocity': [220 * _D2R, 200 * _D2R, 220 * _D2R, 185 * _D2R, 164 * _D2R,
+                              610 * _D2R],
     'joint_sign': [1.0, 1.0, -1.0, -1.0, -1.0, -1.0],
     'joint_offset': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
 }
@@ -77,6 +85,9 @@ WU2015 = {
                            -200 * _D2R],
     'joint_limits.upper': [170 * _D2R, 155 * _D2R, 190 * _D2R, 150 * _D2R, 180 * _D2R,
                            200 * _D2R],
+    # The paper gives no speeds either: the MA1400's above.
+    'joint_limits.velocity': [220 * _D2R, 200 * _D2R, 220 * _D2R, 185 * _D2R, 164 * _D2R,
+                              610 * _D2R],
     'joint_sign': [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
     'joint_offset': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
 }
