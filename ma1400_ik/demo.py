@@ -146,7 +146,6 @@ def plan_demo(model, degrees=300.0, n=301, max_step=0.1):
     chain (``ik_path`` from there) runs into the limit, the planner starts T a winding lower.
     """
     import rclpy
-    from geometry_msgs.msg import PoseStamped
     from ma1400_ik_interfaces.srv import PlanPath
     from rclpy.node import Node
 
@@ -158,7 +157,7 @@ def plan_demo(model, degrees=300.0, n=301, max_step=0.1):
     chain = int(np.argmin(ok)) if not ok.all() else n
     request = PlanPath.Request(max_joint_step=max_step, free_start=True)
     request.path.header.frame_id = 'base_link'
-    request.path.poses = [pose_msg(PoseStamped, T) for T in Ts]
+    request.path.poses = [pose_msg(T) for T in Ts]
     for i, msg in enumerate(request.path.poses):        # 100 deg/s of T
         msg.header.stamp.sec, msg.header.stamp.nanosec = i // 100, (i % 100) * 10000000
     rclpy.init()
