@@ -1,7 +1,9 @@
 # Parameters of the ma1400_ik node: the single source of truth, also read by
 # RobotModel.from_yaml(). SI units: metres and radians. Every number is written as a float
 # (ROS rejects 1 where a double is declared).
-ma1400_ik:
+# '/**' (any node name, any namespace): a file keyed 'ma1400_ik:' would match only the node
+# /ma1400_ik, and rcl would silently skip it for a node started in a namespace.
+/**:
   ros__parameters:
     base_frame: base_link
     joint_names: [joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]
@@ -31,7 +33,7 @@ ma1400_ik:
     # Motoman convention that MotoROS2 reports: zero = upright, forearm horizontal, wrist
     # straight; axes S +z, L +y, U -y, R -x, B -y, T -x. For B = 0 at the flange
     # perpendicular to the forearm (RoboDK, CloPeMa, the specification's B range):
-    # joint_offset [0, 0, 0, 0, -pi/2, 0] and B limits -45..+180 deg.
+    # joint_offset [0, 0, 0, 0, +pi/2, 0] and B limits -45..+180 deg.
     joint_sign: [1.0, 1.0, -1.0, -1.0, -1.0, -1.0]
     joint_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     # The tool point in the flange frame, and the DH base frame in base_frame.

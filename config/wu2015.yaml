@@ -1,9 +1,12 @@
 # The arm of Wu, Kung, Lee, Chen, "Inverse Kinematics of Robot Manipulators with Offset
 # Wrist" (IEEE 2015): its Table I in the paper's joint convention (DH angles, theta2 =
-# q2 - 90 deg). Not the real MA1400 (its reach, 1807 mm, is the MA1800's): for the paper's
+# q2 - 90 deg). Not the real MA1400: these are the lengths of RoboDK's MA1800
+# (SaltworkerMLU/robotkinematicscatalogue, Motoman_MA1800.py), reach 1807 mm. For the paper's
 # cases and figures, and RobotModel.wu2015(). SI units: metres and radians; every number a
 # float (ROS rejects 1 where a double is declared).
-ma1400_ik:
+# '/**' (any node name, any namespace): a file keyed 'ma1400_ik:' would match only the node
+# /ma1400_ik, and rcl would silently skip it for a node started in a namespace.
+/**:
   ros__parameters:
     base_frame: base_link
     joint_names: [joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]
@@ -14,13 +17,12 @@ ma1400_ik:
       alpha: [-1.5707963267948966, 0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, 0.0]
       d: [0.555, 0.0, 0.0, 0.870, 0.0, 0.185]
       theta_offset: [0.0, -1.5707963267948966, 0.0, 0.0, 0.0, 0.0]
-    # S +-170, L -90..155, U -175..190, R +-150, B -45..180, T +-200 deg.
-    joint_limits:   # the paper gives none: the MA1400 specification's degrees
+    # The paper gives no limits or speeds: the MA1400 specification's limits (S +-170,
+    # L -90..155, U -175..190, R +-150, B -45..180, T +-200 deg, in the paper's angles) and
+    # the MA1400's joint speeds (robots.py: S 220, L 200, U 220, R 185, B 164, T 610 deg/s).
+    joint_limits:
       lower: [-2.9670597283903604, -1.5707963267948966, -3.0543261909900767, -2.6179938779914944, -0.7853981633974483, -3.490658503988659]
       upper: [2.9670597283903604, 2.705260340591211, 3.3161255787892263, 2.6179938779914944, 3.141592653589793, 3.490658503988659]
-      # The paper gives none: the MA1400's. Largest joint speeds (rad/s) of planned trajectories: S 220, L 200, U 220, R 185,
-      # B 164, T 610 deg/s, from the MA1400 model of kleinma/ma1400_sim
-      # (urdf/ma1400/ma1400.urdf.xacro); not yet checked against Yaskawa's datasheet.
       velocity: [3.839724354387525, 3.490658503988659, 3.839724354387525, 3.2288591161895095, 2.8623399732707004, 10.64650843716541]
     # DH angle = joint_sign * joint + joint_offset + theta_offset.
     joint_sign: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]

@@ -268,7 +268,7 @@ def read_seam(path):
                              'same on every row), got %d' % (path, k, len(text)))
         values = numbers(text, len(text), '%s line %d' % (path, k))
         norm = float(np.linalg.norm(values[3:7]))
-        if abs(norm - 1.0) > 1e-6:
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise InputError('%s line %d: the quaternion must have unit length, got norm %.9g'
                              % (path, k, norm))
         rows.append(values)

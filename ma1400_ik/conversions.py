@@ -107,3 +107,11 @@ def joint_state_msg(q, joint_names, stamp=None):
     # An array('d') is taken as it is; a list would be type-checked element by element.
     msg.position = array.array('d', q.tolist() if hasattr(q, 'tolist') else q)
     return msg
+
+
+def internal_error(e):
+    """One line for an unexpected exception: its type and its message, shortened."""
+    text = str(e).splitlines()[0] if str(e) else ''
+    if len(text) > 200:
+        text = text[:200] + '...'
+    return 'internal error: %s: %s' % (type(e).__name__, text)

@@ -185,9 +185,11 @@ def plan_demo(model, degrees=300.0, n=301, max_step=0.1):
              % (r.fraction, len(r.breaks), r.error_code, seconds),
              '    %s' % r.message]
     if r.trajectory.points:
-        lines.append('    T runs from %.1f to %.1f deg: the plan starts it a winding lower'
-                     % (math.degrees(r.trajectory.points[0].positions[5]),
-                        math.degrees(r.trajectory.points[-1].positions[5])))
+        t_first = math.degrees(r.trajectory.points[0].positions[5])
+        lines.append('    T runs from %.1f to %.1f deg%s'
+                     % (t_first, math.degrees(r.trajectory.points[-1].positions[5]),
+                        ': the plan starts it a winding lower'
+                        if t_first < math.degrees(q0[5]) - 180.0 else ''))
     return '\n'.join(lines)
 
 

@@ -36,7 +36,8 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .conversions import joint_state_msg, q_from_joint_state, quote, transform_from_pose_msg
+from .conversions import internal_error, joint_state_msg, q_from_joint_state, quote
+from .conversions import transform_from_pose_msg
 from .diagnostics import SolveWindow
 from .kinematics import RobotModel
 from .kinematics.parameters import DEFAULTS, PARAMETERS, validate_parameters
@@ -201,7 +202,7 @@ class IKNode(Node):
             if code == SolveIK.Response.SUCCESS:
                 solution = joint_state_msg(result.q, self._names, msg.header.stamp)
         except Exception as e:          # the node must outlive any message
-            code, message, result = SolveIK.Response.INTERNAL_ERROR, _internal_error(e), None
+            code, message, result = SolveIK.Response.INTERNAL_ERROR, internal_error(e), None
         try:
             self._record(code, message, time.perf_counter() - start)
             if code == SolveIK.Response.SUCCESS:
@@ -211,13 +212,13 @@ class IKNode(Node):
                 self._warn('target', 'target not solved (%s): %s'
                            % (CODE_NAMES.get(code, code), message), 1.0)
         except Exception as e:          # e.g. publishing while the context shuts down
-            self._warn('target', 'target not answered: %s' % _internal_error(e), 1.0)
+            self._warn('target', 'target not answered: %s' % internal_error(e), 1.0)
 
     def _on_joint_states(self, msg):
         try:
             q, problem = q_from_joint_state(msg, self._names)
         except Exception as e:          # the node must outlive any message
-            q, problem = None, _internal_error(e)
+            q, problem = None, internal_error(e)
         if problem is None:
             self._robot_state = q
         else:
@@ -230,7 +231,7 @@ class IKNode(Node):
         except Exception as e:          # never let an exception end spin()
             response.success = False
             response.error_code = SolveIK.Response.INTERNAL_ERROR
-            response.message = _internal_error(e)
+            response.message = internal_error(e)
         self._record(response.error_code, response.message, time.perf_counter() - start)
         return response
 
@@ -269,7 +270,7 @@ class IKNode(Node):
             msg.header.stamp = self.get_clock().now().to_msg()
             self._diag_pub.publish(msg)
         except Exception as e:          # e.g. a timer firing while the context shuts down
-            self._warn('diagnostics', 'diagnostics not published: %s' % _internal_error(e), 5.0)
+            self._warn('diagnostics', 'diagnostics not published: %s' % internal_error(e), 5.0)
 
 
 def parameter_descriptor(spec):
@@ -293,14 +294,6 @@ def parameter_descriptor(spec):
         else:
             descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
     return descriptor
-
-
-def _internal_error(e):
-    """One line for an unexpected exception: its type and its message, shortened."""
-    text = str(e).splitlines()[0] if str(e) else ''
-    if len(text) > 200:
-        text = text[:200] + '...'
-    return 'internal error: %s: %s' % (type(e).__name__, text)
 
 
 def _plain(value):

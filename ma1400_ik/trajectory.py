@@ -27,8 +27,10 @@ from builtin_interfaces.msg import Duration
 import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from .conversions import q_from_joint_state, transform_from_pose_msg
+from .conversions import internal_error, q_from_joint_state, quote, transform_from_pose_msg
 
+#: The longest trajectory (s): builtin_interfaces/Duration counts whole seconds in an int32.
+MAX_DURATION = 2 ** 31 - 1
 #: The largest path the service plans (poses); a longer one is refused as INVALID_PATH.
 MAX_WAYPOINTS = 20000
 #: No two trajectory points are closer in time than this (s).
@@ -113,8 +115,7 @@ def fill_plan_response(model, params, seed, request, response, warn=None):
     try:
         code, message = _fill(model, params, seed, request, response)
     except Exception as e:          # never let an exception end spin()
-        code = Response.INTERNAL_ERROR
-        message = 'internal error: %s' % ('%s: %s' % (type(e).__name__, e))[:200]
+        code, message = Response.INTERNAL_ERROR, internal_error(e)
     response.error_code = code
     response.success = code == Response.SUCCESS
     response.message = message
@@ -137,9 +138,9 @@ def _fill(model, params, seed, request, response):
     wrong = [k for k, f in enumerate(frames) if f not in ('', base)]
     if wrong:
         where = 'the path' if wrong[0] == 0 else 'waypoint %d' % (wrong[0] - 1)
-        return R.INVALID_FRAME, ('%s is in frame "%s", not the base frame "%s" (no tf here: '
+        return R.INVALID_FRAME, ('%s is in frame %s, not the base frame %s (no tf here: '
                                  'send paths in the base frame)'
-                                 % (where, frames[wrong[0]], base))
+                                 % (where, quote(frames[wrong[0]]), quote(base)))
     Ts = np.empty((n, 4, 4))
     for i, p in enumerate(poses):
         T, problem = transform_from_pose_msg(p.pose)
@@ -169,6 +170,9 @@ def _fill(model, params, seed, request, response):
     m = plan.continuous_prefix()
     Q = plan.q[:m]
     t, stretched = respect_speed_limits(t_nominal[:m], Q, params['joint_limits.velocity'])
+    if not (m == 0 or (np.all(np.isfinite(t)) and t[-1] < MAX_DURATION)):
+        return R.INVALID_PATH, ('the trajectory would last %.6g s, more than a Duration holds '
+                                '(%d s): slower than any robot moves' % (t[-1], MAX_DURATION))
     V = finite_difference_velocities(t, Q)
     response.trajectory = joint_trajectory_msg(params['joint_names'], t, Q, V)
     response.fraction = m / n

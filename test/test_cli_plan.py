@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 
 from conftest import FK_TOL
 from ma1400_ik.kinematics import RobotModel
@@ -11,7 +12,8 @@ import numpy as np
 import pytest
 from test_cli import run
 
-MODEL = RobotModel.from_yaml('config/ma1400.yaml')
+MODEL = RobotModel.from_yaml(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..',
+                                          'config', 'ma1400.yaml'))
 
 
 def write_seam(tmp_path, Ts, stamps=True, name='seam.csv'):

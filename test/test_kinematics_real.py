@@ -153,3 +153,32 @@ def test_urdf_carries_a_tool_and_base():
         robot.update_cfg(q)
         np.testing.assert_allclose(robot.get_transform('tool0', 'base_link'), model.fk(q),
                                    atol=1e-12)
+
+
+def test_the_documented_switch_to_robodks_b_zero_is_robodks_model():
+    # README and config/ma1400.yaml: joint_offset[4] = +pi/2 and B limits -45..+180 deg give
+    # B counted from the perpendicular flange, RoboDK's (and the specification's) B.
+    from ma1400_ik.kinematics.config import DEFAULTS
+    params = dict(DEFAULTS, joint_offset=[0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0])
+    params['joint_limits.lower'] = list(DEFAULTS['joint_limits.lower'])
+    params['joint_limits.upper'] = list(DEFAULTS['joint_limits.upper'])
+    params['joint_limits.lower'][4], params['joint_limits.upper'][4] = (math.radians(-45.0),
+                                                                        math.radians(180.0))
+    model = RobotModel.from_parameters(params)
+    for q in np.random.default_rng(45).uniform(-math.pi, math.pi, (200, 6)):
+        T = robodk_fk(q)
+        T[2, 3] += 0.450                                   # RoboDK's base is at axis 2
+        np.testing.assert_allclose(model.fk(q), T, atol=FK_ATOL)
+
+
+def test_the_documented_tool_gives_ros_industrial_tool0_orientation():
+    # README: tool.quat_xyzw (0.7071..., 0, 0.7071..., 0) turns our flange frame (z out of
+    # the flange) into ROS-I's tool0 (x out of the flange): identity at zero.
+    from ma1400_ik.kinematics.config import DEFAULTS
+    h = 0.7071067811865476
+    model = RobotModel.from_parameters(dict(DEFAULTS, **{'tool.quat_xyzw': [h, 0.0, h, 0.0]}))
+    np.testing.assert_allclose(model.fk(np.zeros(6))[:3, :3], np.eye(3), atol=1e-15)
+    q = np.zeros(6)
+    q[5] = 0.3          # then T turns tool0 about its own x axis, -x of the base (axis -x)
+    R = model.fk(q)[:3, :3]
+    np.testing.assert_allclose(R[:, 0], [1.0, 0.0, 0.0], atol=1e-15)

@@ -23,8 +23,8 @@ Q_SAME = 1e-8
 
 
 def paper_model():
-    """Build the paper's geometry (``RobotModel.ma1400()`` until ``wu2015`` exists)."""
-    return getattr(RobotModel, 'wu2015', RobotModel.ma1400)()
+    """Build the paper's arm."""
+    return RobotModel.wu2015()
 
 
 BUILDERS = {'paper': paper_model, 'ma1400': RobotModel.ma1400}

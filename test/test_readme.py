@@ -14,7 +14,7 @@ README = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'RE
 
 
 def constants(srv):
-    """The (name, value) pairs of a service response's int8 constants."""
+    """Return the (name, value) pairs of a service response's int8 constants."""
     return [(name, getattr(srv.Response, name)) for name in dir(srv.Response)
             if re.fullmatch(r'[A-Z_]+', name) and isinstance(getattr(srv.Response, name), int)]
 

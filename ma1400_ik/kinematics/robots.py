@@ -7,7 +7,9 @@ The two built-in arms, as parameter sets (dotted names, SI units: metres and rad
 - :data:`WU2015`: Table I of Wu, Kung, Lee, Chen, "Inverse Kinematics of Robot Manipulators
   with Offset Wrist" (IEEE 2015), in the paper's own joint convention (its DH angles, with
   theta2 = q2 - 90 deg). The paper's cases, sweeps and figures use it;
-  ``config/wu2015.yaml``. Its lengths are those of the MA1800, not the MA1400 (reach 1807 mm).
+  ``config/wu2015.yaml``. Its lengths are not the MA1400's (reach 150 + 760 +
+  sqrt(220^2 + 870^2) = 1807 mm); they are those of RoboDK's MA1800 as modified DH in
+  SaltworkerMLU/robotkinematicscatalogue (``Motoman_MA1800.py``).
 
 Both use this project's DH family: standard DH, ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i)
 Rx(alpha_i)``, alpha = (-90, 0, -90, 90, -90, 0) deg, and
@@ -38,8 +40,8 @@ THETA_OFFSET = [0.0, -90 * _D2R, 0.0, 0.0, 0.0, 0.0]
 # joint_sign (1, 1, -1, -1, -1, -1) against the DH angles. B = 0 is the straight wrist (the
 # ROS-I convention); RoboDK and CloPeMa count B from the flange perpendicular to the
 # forearm, which is B_robodk = B + 90 deg (test/test_kinematics_real.py checks this against
-# RoboDK's model). To use their zero, set joint_offset to (0, 0, 0, 0, -pi/2, 0) and shift
-# the B limits by +90 deg.
+# RoboDK's model). To use their zero, set joint_offset to (0, 0, 0, 0, +pi/2, 0) and shift
+# the B limits by +90 deg (test_kinematics_real.py checks this recipe too).
 MA1400 = {
     'joint_names': ['joint_1_s', 'joint_2_l', 'joint_3_u', 'joint_4_r', 'joint_5_b',
                     'joint_6_t'],
