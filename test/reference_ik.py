@@ -1,13 +1,28 @@
 """
-An independent, slow IK reference for the tests: dense search over theta6.
+An independent, slow IK reference for the tests: dense searches in three parametrisations.
 
 It shares no solver code with ``ma1400_ik.kinematics``: the arm is solved here by the law of
 cosines in the shoulder plane, the joint-4 axis comes from multiplying DH matrices, and the
-roots of the coplanarity condition are found by sign changes on a dense grid and bisection.
-Every root is then completed to six joints and checked by the model's FK.
+roots of the coplanarity condition ``z3 . (x5 x w) = 0`` are found by sign changes on dense
+grids and bisection. Three grids, each regular where another one is singular:
+
+- theta6 (the origin C of frame 4 is then fixed; singular where C is on axis 1, because
+  theta1 = atan2(C_y, C_x) is undefined there, and at full stretch or fold of the elbow);
+- theta1 (the plane of the arm is then fixed and theta6 follows from C lying in it, two
+  roots in closed form; regular where C is on axis 1);
+- the signed elbow angle near each reach boundary (full stretch or fold), where the elbow
+  angle, not theta6, resolves the solutions.
+
+Every root is completed to six joints and checked by the model's DH FK; the union is
+deduplicated at ``REFERENCE_DUPLICATE`` (rad), keeping the most accurate row.
 """
 
 import numpy as np
+
+#: FK acceptance of a reference root (max abs entry of the 4 x 4 difference).
+REFERENCE_FK = 1e-9
+#: Rows of the reference closer than this (rad, every joint) are one solution.
+REFERENCE_DUPLICATE = 1e-6
 
 
 def dh_matrix(theta, d, a, alpha):
@@ -21,17 +36,9 @@ def dh_matrix(theta, d, a, alpha):
     return A
 
 
-def _arm(model, C, shoulder, elbow):
-    """theta1..3 (DH) placing the origin of frame 4 at C (N, 3); NaN where unreachable."""
+def _plane_arm(model, theta1, radial, height, inner):
+    """theta1..3 (DH) for the arm plane at theta1, C at (radial, height) in it, elbow ``inner``."""
     a, d = model.dh.a, model.dh.d
-    theta1 = np.arctan2(shoulder * C[:, 1], shoulder * C[:, 0])
-    radial = shoulder * np.hypot(C[:, 0], C[:, 1]) - a[0]
-    height = C[:, 2] - d[0]
-    forearm = np.hypot(a[2], d[3])
-    dist2 = radial ** 2 + height ** 2
-    cos_elbow = (dist2 - a[1] ** 2 - forearm ** 2) / (2 * a[1] * forearm)
-    with np.errstate(invalid='ignore'):
-        inner = elbow * np.arccos(cos_elbow)         # angle of the forearm w.r.t. link 2
     theta3 = inner - np.arctan2(d[3], a[2])
     # In the shoulder plane (x along the radial direction, y down), link 2 points at
     # angle theta2 and the forearm adds (a3 cos t3 - d4 sin t3, a3 sin t3 + d4 cos t3).
@@ -41,52 +48,203 @@ def _arm(model, C, shoulder, elbow):
     return np.stack([theta1, theta2, theta3], -1)
 
 
-def reference_solutions(model, T_flange, n=40000):
-    """
-    Every DH solution of a flange pose (no base/tool), by dense search.
+def _cos_elbow(model, radial, height):
+    a, d = model.dh.a, model.dh.d
+    forearm = np.hypot(a[2], d[3])
+    return (radial ** 2 + height ** 2 - a[1] ** 2 - forearm ** 2) / (2 * a[1] * forearm)
 
-    :return: ndarray (k, 6) of DH angles, each FK-checked to 1e-9.
-    """
-    a, d, alpha = model.dh.a, model.dh.d, model.dh.alpha
-    u, v, w, p = T_flange[:3, 0], T_flange[:3, 1], T_flange[:3, 2], T_flange[:3, 3]
+
+def _arm(model, C, shoulder, elbow):
+    """theta1..3 (DH) placing the origin of frame 4 at C (N, 3); NaN where unreachable."""
+    a, d = model.dh.a, model.dh.d
+    theta1 = np.arctan2(shoulder * C[:, 1], shoulder * C[:, 0])
+    radial = shoulder * np.hypot(C[:, 0], C[:, 1]) - a[0]
+    height = C[:, 2] - d[0]
+    with np.errstate(invalid='ignore'):
+        inner = elbow * np.arccos(_cos_elbow(model, radial, height))
+    return _plane_arm(model, theta1, radial, height, inner)
+
+
+class _Pose:
+    """The flange pose split for the searches: u, v, w, p and the DH columns."""
+
+    def __init__(self, model, T_flange):
+        self.model = model
+        self.a, self.d, self.alpha = model.dh.a, model.dh.d, model.dh.alpha
+        self.u, self.v, self.w = T_flange[:3, 0], T_flange[:3, 1], T_flange[:3, 2]
+        self.p = T_flange[:3, 3]
+
+    def x5(self, t6):
+        return np.cos(t6)[:, None] * self.u - np.sin(t6)[:, None] * self.v
+
+    def centre(self, t6):
+        return self.p - self.d[5] * self.w - self.a[4] * self.x5(t6)
+
+    def condition(self, th, t6):
+        """z3 . (x5 x w) for arm angles th (N, 3) and theta6 (N,); also R03 (N, 4, 4)."""
+        a, d, alpha = self.a, self.d, self.alpha
+        R03 = (dh_matrix(th[:, 0], d[0], a[0], alpha[0])
+               @ dh_matrix(th[:, 1], d[1], a[1], alpha[1])
+               @ dh_matrix(th[:, 2], d[2], a[2], alpha[2]))
+        z3 = R03[:, :3, 2]
+        return np.einsum('ij,ij->i', z3, np.cross(self.x5(t6), self.w)), R03
+
+    def complete(self, th, t6):
+        """Six DH angles from arm angles th (3,) and theta6 (float)."""
+        a, d, alpha, w = self.a, self.d, self.alpha, self.w
+        _, R03 = self.condition(th[None], np.array([t6]))
+        R03 = R03[0, :3, :3]
+        x5 = self.x5(np.array([t6]))[0]
+        z4_in3 = R03.T @ np.cross(x5, w)
+        theta4 = np.arctan2(z4_in3[0], -z4_in3[1])
+        R34 = dh_matrix(np.array([theta4]), d[3], a[3], alpha[3])[0, :3, :3]
+        x5_in4 = (R03 @ R34).T @ x5
+        theta5 = np.arctan2(x5_in4[1], x5_in4[0])
+        return [th[0], th[1], th[2], theta4, theta5, t6]
+
+
+def _bisect(f, lo, hi, flo, iterations=60):
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _roots_on_grid(f_grid, f_scalar, x):
+    """Bisected sign changes of f on the grid x (f_grid: values on x, NaN where undefined)."""
+    f = f_grid
+    idx = np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:]) & (f[:-1] * f[1:] <= 0.0))
+    return [_bisect(f_scalar, x[i], x[i + 1], f[i]) for i in idx]
+
+
+def _theta6_search(pose, n):
     found = []
+    t = np.linspace(-np.pi, np.pi, n + 1)
     for shoulder in (1.0, -1.0):
         for elbow in (1.0, -1.0):
             def f_of(t6):
-                x5 = np.cos(t6)[:, None] * u - np.sin(t6)[:, None] * v
-                C = p - d[5] * w - a[4] * x5
-                th = _arm(model, C, shoulder, elbow)
-                R03 = (dh_matrix(th[:, 0], d[0], a[0], alpha[0])
-                       @ dh_matrix(th[:, 1], d[1], a[1], alpha[1])
-                       @ dh_matrix(th[:, 2], d[2], a[2], alpha[2]))
-                z3 = R03[:, :3, 2]
-                return np.einsum('ij,ij->i', z3, np.cross(x5, w)), th, R03, x5
+                th = _arm(pose.model, pose.centre(t6), shoulder, elbow)
+                return pose.condition(th, t6)[0], th
 
-            t = np.linspace(-np.pi, np.pi, n + 1)
-            f = f_of(t)[0]
-            idx = np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:])
-                                 & (f[:-1] * f[1:] <= 0.0))
-            for i in idx:
-                lo, hi, flo = t[i], t[i + 1], f[i]
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    fm = f_of(np.array([mid]))[0][0]
-                    if fm * flo > 0.0:
-                        lo, flo = mid, fm
-                    else:
-                        hi = mid
-                t6 = np.array([0.5 * (lo + hi)])
-                _, th, R03, x5 = f_of(t6)
-                R03, x5 = R03[0, :3, :3], x5[0]
-                z4_in3 = R03.T @ np.cross(x5, w)
-                theta4 = np.arctan2(z4_in3[0], -z4_in3[1])
-                R34 = dh_matrix(np.array([theta4]), d[3], a[3], alpha[3])[0, :3, :3]
-                x5_in4 = (R03 @ R34).T @ x5
-                theta5 = np.arctan2(x5_in4[1], x5_in4[0])
-                found.append([th[0, 0], th[0, 1], th[0, 2], theta4, theta5, t6[0]])
-    out = []
+            for t6 in _roots_on_grid(f_of(t)[0], lambda x: f_of(np.array([x]))[0][0], t):
+                th = f_of(np.array([t6]))[1][0]
+                if np.all(np.isfinite(th)):
+                    found.append(pose.complete(th, t6))
+    return found
+
+
+def _theta1_search(pose, n):
+    """Fix the arm plane (theta1); theta6 puts C in it: a5 (A cos t6 - B sin t6) = D."""
+    found = []
+    a, d = pose.a, pose.d
+    c0 = pose.p - d[5] * pose.w
+    x = np.linspace(-np.pi, np.pi, n + 1)
+    for root in (1.0, -1.0):
+        for elbow in (1.0, -1.0):
+            def f_of(theta1):
+                c1, s1 = np.cos(theta1), np.sin(theta1)
+                A = -s1 * pose.u[0] + c1 * pose.u[1]
+                B = -s1 * pose.v[0] + c1 * pose.v[1]
+                D = -s1 * c0[0] + c1 * c0[1]
+                R = np.hypot(A, B)
+                with np.errstate(invalid='ignore', divide='ignore'):
+                    t6 = -np.arctan2(B, A) + root * np.arccos(D / (a[4] * R))
+                t6 = np.pi - np.mod(np.pi - t6, 2.0 * np.pi)
+                C = pose.centre(np.nan_to_num(t6))
+                radial = c1 * C[:, 0] + s1 * C[:, 1] - a[0]
+                height = C[:, 2] - d[0]
+                with np.errstate(invalid='ignore'):
+                    inner = elbow * np.arccos(_cos_elbow(pose.model, radial, height))
+                th = _plane_arm(pose.model, theta1, radial, height, inner)
+                f = pose.condition(np.nan_to_num(th), np.nan_to_num(t6))[0]
+                bad = ~(np.isfinite(t6) & np.all(np.isfinite(th), axis=1))
+                return np.where(bad, np.nan, f), th, t6
+
+            for t1 in _roots_on_grid(f_of(x)[0], lambda y: f_of(np.array([y]))[0][0], x):
+                _, th, t6 = f_of(np.array([t1]))
+                if np.isfinite(t6[0]) and np.all(np.isfinite(th)):
+                    found.append(pose.complete(th[0], t6[0]))
+    return found
+
+
+def _elbow_search(pose, n_boundary, n_elbow, width=3e-3):
+    """Near each reach boundary, the signed elbow angle psi (inner = psi or pi - psi)."""
+    found = []
+    a = pose.a
+    t = np.linspace(-np.pi, np.pi, n_boundary + 1)
+    for shoulder in (1.0, -1.0):
+        def reach(t6):
+            C = pose.centre(t6)
+            radial = shoulder * np.hypot(C[:, 0], C[:, 1]) - a[0]
+            return _cos_elbow(pose.model, radial, C[:, 2] - pose.d[0]), C, radial
+
+        k = reach(t)[0]
+        for level in (1.0, -1.0):
+            for tb in _roots_on_grid(k - level, lambda x: reach(np.array([x]))[0][0] - level, t):
+                step = t[1] - t[0]
+                # The reachable side of the boundary: |cos| < 1 there.
+                side = -1.0 if abs(reach(np.array([tb - 1e-7]))[0][0]) < 1.0 else 1.0
+                far = tb + side * step
+
+                def t6_of(psi):
+                    # Solve cos_elbow(t6) = level cos(psi) between tb and far (vectorised).
+                    target = level * np.cos(psi)
+                    lo, hi = np.full(psi.shape, tb), np.full(psi.shape, far)
+                    klo = reach(lo)[0] - target
+                    for _ in range(80):
+                        mid = 0.5 * (lo + hi)
+                        km = reach(mid)[0] - target
+                        same = km * klo > 0.0
+                        lo, klo = np.where(same, mid, lo), np.where(same, km, klo)
+                        hi = np.where(same, hi, mid)
+                    return 0.5 * (lo + hi)
+
+                def f_of(psi):
+                    t6 = t6_of(psi)
+                    _, C, radial = reach(t6)
+                    theta1 = np.arctan2(shoulder * C[:, 1], shoulder * C[:, 0])
+                    inner = psi if level > 0 else np.pi - psi
+                    th = _plane_arm(pose.model, theta1, radial, C[:, 2] - pose.d[0], inner)
+                    return pose.condition(th, t6)[0], th, t6
+
+                s = np.linspace(-width, width, n_elbow + 1)
+                for psi in _roots_on_grid(f_of(s)[0], lambda y: f_of(np.array([y]))[0][0], s):
+                    _, th, t6 = f_of(np.array([psi]))
+                    found.append(pose.complete(th[0], t6[0]))
+    return found
+
+
+def reference_solutions(model, T_flange, n=40000, singular=False):
+    """
+    Every DH solution of a flange pose (no base/tool), by dense search.
+
+    :param n: grid points of the theta6 (and, with ``singular``, theta1) search.
+    :param singular: also run the theta1 and elbow-angle searches (slower; needed where C
+        is on or near axis 1 and at full stretch or fold).
+    :return: ndarray (k, 6) of DH angles, each FK-checked to ``REFERENCE_FK``, one row per
+        solution.
+    """
+    pose = _Pose(model, T_flange)
+    found = _theta6_search(pose, n)
+    if singular:
+        found += _theta1_search(pose, n)
+        found += _elbow_search(pose, 4096, 4000)
+    rows, errors = [], []
     for theta in found:
-        T = model.dh.fk(np.array(theta))
-        if np.abs(T - T_flange).max() < 1e-9:
-            out.append(theta)
-    return np.array(out).reshape(-1, 6)
+        err = np.abs(model.dh.fk(np.array(theta)) - T_flange).max()
+        if err < REFERENCE_FK:
+            rows.append(theta)
+            errors.append(err)
+    if not rows:
+        return np.zeros((0, 6))
+    rows = np.array(rows)[np.argsort(errors, kind='stable')]
+    keep = []
+    for i, r in enumerate(rows):
+        if all(np.max(np.abs(np.angle(np.exp(1j * (r - rows[j]))))) > REFERENCE_DUPLICATE
+               for j in keep):
+            keep.append(i)
+    return rows[keep]

@@ -62,9 +62,19 @@ _SUB_ANGLES = [np.multiply.outer(np.arange(_SUBDIVIDE + 1) * w, _K) for w in _SU
 _SUB_COS = [np.cos(a).T for a in _SUB_ANGLES]
 _SUB_SIN = [np.sin(a).T for a in _SUB_ANGLES]
 _CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
+#: theta6 of the members of a continuum: evenly spaced, 2 pi / 24 apart (those in reach).
+_CONTINUUM_T6 = 2.0 * np.pi * np.arange(_CONTINUUM_SAMPLES) / _CONTINUUM_SAMPLES - np.pi
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
 _SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
+# The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
+# are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
+_AXIS_NEAR = 2e-3
+_AXIS_HANDOFF = 1e-3
+_AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
+_AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
+_AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
+_AXIS_BISECT = 56
 
 
 class Geometry:
@@ -104,7 +114,7 @@ def pose_vectors(T_base_flange, geom):
 # Vectorised branch evaluation (numpy); used for enumeration and batches.
 # --------------------------------------------------------------------------------------------
 
-def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None):
+def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None, theta1=None):
     """
     Shared intermediate quantities of branch (shoulder, elbow) at ``t6``.
 
@@ -113,13 +123,19 @@ def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None):
     is clipped to 0 and the caller's ``reachable`` flag says so. With ``phi`` (signed elbow
     angle, theta3 + beta) the elbow is set from it instead of from K(t6): near full stretch
     acos(K) cannot resolve small elbow angles, and there C barely depends on phi.
+    With ``theta1`` the arm plane is given instead of taken from C (``shoulder`` is then
+    ignored): ``r`` is the signed radial coordinate of C in that plane, which is how the
+    solutions with C on or near axis 1 are resolved.
     """
     u, v, w, c0 = pose
     ct, st = np.cos(t6), np.sin(t6)
     x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
     C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
     rho = np.hypot(C[0], C[1])
-    r = shoulder * rho
+    if theta1 is None:
+        r = shoulder * rho
+    else:
+        r = np.cos(theta1) * C[0] + np.sin(theta1) * C[1]
     Px = r - geom.a1
     Py = geom.d1 - C[2]
     P2 = Px * Px + Py * Py
@@ -173,22 +189,27 @@ def branch_product(geom, pose, t6):
     return pair[0] * pair[1]
 
 
-def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None):
+def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None, theta1=None):
     """
     ``f_b(t6)`` and the DH angles of branch (shoulder, elbow).
 
     :param t6: ndarray, shape S (rad); ``shoulder``, ``elbow``: +-1, broadcast to S.
     :param phi: optional signed elbow angle (rad), replacing acos(K) (see _branch_terms).
+    :param theta1: optional arm-plane angle (rad), replacing atan2(C_y, C_x); it broadcasts
+        with t6 (see _branch_terms).
     :return: (f, theta, reachable): shapes S, S + (6,), S. ``theta`` is exact for the
         pose when f = 0 and ``reachable``. Without ``angles``, only f.
     """
     t6 = np.asarray(t6, dtype=float)
     C, rho, r, K, sigma, P2, c23n, s23n, x5, z4 = _branch_terms(
-        geom, pose, t6, shoulder, elbow, phi)
-    safe = rho > 1e-300
-    inv_rho = shoulder / np.where(safe, rho, 1.0)
-    c1 = np.where(safe, C[0] * inv_rho, 1.0)
-    s1 = np.where(safe, C[1] * inv_rho, 0.0)
+        geom, pose, t6, shoulder, elbow, phi, theta1)
+    if theta1 is None:
+        safe = rho > 1e-300
+        inv_rho = shoulder / np.where(safe, rho, 1.0)
+        c1 = np.where(safe, C[0] * inv_rho, 1.0)
+        s1 = np.where(safe, C[1] * inv_rho, 0.0)
+    else:
+        c1, s1 = np.cos(theta1) + 0.0 * t6, np.sin(theta1) + 0.0 * t6
     c23 = c23n / P2
     s23 = s23n / P2
     f = -c23 * z4[2] - s23 * (c1 * z4[0] + s1 * z4[1])
@@ -379,11 +400,17 @@ def _scan_interval(geom, pose, a, b, n=256):
     thetas, branches = [], []
     # A branch with f_b = 0 all along is a continuum of solutions (the pose is symmetric
     # about axis 1): return evenly spaced members instead of bisecting every grid cell.
+    # A branch that is tiny over a short window is not a continuum (a flat near-double
+    # root is): f_b is analytic, so it must vanish all around the circle as well.
     flat_rows = np.all(np.abs(f) < 1e-12, axis=1)
     for row in np.flatnonzero(flat_rows):
-        pick = np.flatnonzero(ok[row])[::max(1, n // _CONTINUUM_SAMPLES)]
-        thetas.extend(theta_grid[row, pick])
-        branches.extend([[_SHOULDERS[row, 0], _ELBOWS[row, 0]]] * pick.size)
+        s, e = _SHOULDERS[row, 0], _ELBOWS[row, 0]
+        fc, th_c, ok_c = branch_eval(geom, pose, _CONTINUUM_T6, s, e)
+        if not (np.count_nonzero(ok_c) >= 4 and np.all(np.abs(fc[ok_c]) < 1e-12)):
+            flat_rows[row] = False
+            continue
+        thetas.extend(th_c[ok_c])
+        branches.extend([[s, e]] * int(np.count_nonzero(ok_c)))
     f = np.where(flat_rows[:, None], 1.0, f)
     # Outside the reach f_b is continued with the elbow root clipped to 0; roots there are
     # dropped later by the reachability check.
@@ -503,6 +530,120 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     return found
 
 
+def axis_windows(geom, pose):
+    """
+    The theta6 intervals where the origin C of frame 4 passes within ``_AXIS_NEAR`` of axis 1.
+
+    |C(t6) - C(t6')| <= a5 |t6 - t6'|, so a grid value below ``_AXIS_NEAR`` less half a grid
+    step of a5 cannot miss a pass below ``_AXIS_HANDOFF``. Each interval is a run of such
+    grid points widened by one step, so its ends lie at least ``_AXIS_HANDOFF`` from the axis.
+
+    :return: list of (lo, hi) (rad), lo < hi, possibly outside [-pi, pi).
+    """
+    u, v, w, c0 = pose
+    t = _AXIS_T6
+    cx = c0[0] - geom.a5 * (_AXIS_COS * u[0] - _AXIS_SIN * v[0])
+    cy = c0[1] - geom.a5 * (_AXIS_COS * u[1] - _AXIS_SIN * v[1])
+    near = np.hypot(cx, cy) < _AXIS_NEAR
+    if not near.any():
+        return []
+    step = t[1] - t[0]
+    if near.all():
+        return [(-np.pi, np.pi)]
+    # Runs of True on the circle: start each run after a False.
+    first = int(np.argmin(near))            # a False: rotate so the circle starts there
+    idx = (np.arange(near.size) + first) % near.size
+    runs, start = [], None
+    for k, i in enumerate(idx.tolist()):
+        if near[i] and start is None:
+            start = k
+        elif not near[i] and start is not None:
+            runs.append((start, k - 1))
+            start = None
+    if start is not None:
+        runs.append((start, near.size - 1))
+    return [(t[first] + (a - 1) * step, t[first] + (b + 1) * step) for a, b in runs]
+
+
+def _axis_t6(geom, pose, theta1, root, lo, hi):
+    """
+    theta6 putting C in the arm plane at theta1: ``a5 (A cos t6 - B sin t6) = D``.
+
+    :param root: +-1, which of the two closed-form roots. :return: t6 (NaN outside [lo, hi]
+        or where the plane misses the circle of C).
+    """
+    u, v, w, c0 = pose
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    A = c1 * u[1] - s1 * u[0]
+    B = c1 * v[1] - s1 * v[0]
+    D = c1 * c0[1] - s1 * c0[0]
+    R = geom.a5 * np.hypot(A, B)
+    ratio = D / np.where(R > 0.0, R, 1.0)
+    ratio = np.where((R > 0.0) & (np.abs(ratio) <= 1.0), ratio, np.nan)
+    t6 = root * np.arccos(ratio) - np.arctan2(B, A)
+    centre = 0.5 * (lo + hi)
+    t6 = centre + (np.pi - np.mod(np.pi - (t6 - centre), 2.0 * np.pi))
+    return np.where((t6 >= lo) & (t6 <= hi), t6, np.nan)
+
+
+def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
+    """f along the axis search (NaN where undefined) and the theta6 it used."""
+    t6 = _axis_t6(geom, pose, theta1, root, lo, hi)
+    tv = np.where(np.isfinite(t6), t6, lo)
+    f, _, ok = branch_eval(geom, pose, tv, 1.0, elbow, theta1=theta1)
+    return np.where(np.isfinite(t6) & ok, f, np.nan), t6
+
+
+def _scan_axis(geom, pose, lo, hi):
+    """
+    Solutions whose C lies within ``_AXIS_NEAR`` of axis 1, for theta6 in [lo, hi].
+
+    There theta1 = atan2(C_y, C_x) turns fast (by pi within the pass, instantly on the axis),
+    so the search runs over theta1 instead: the arm plane is fixed, theta6 follows in closed
+    form from C lying in it (two roots), and C's signed radial coordinate picks the
+    shoulder. On the axis itself every theta1 places C, and the coplanarity condition alone
+    fixes theta1, as it should.
+
+    :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
+    """
+    x = _AXIS_THETA1
+    thetas, branches = [], []
+    for root in (1.0, -1.0):
+        for elbow in (1.0, -1.0):
+            f, _ = _axis_values(geom, pose, x, root, elbow, lo, hi)
+            idx = np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:])
+                                 & (f[:-1] * f[1:] <= 0.0))
+            if idx.size == 0:
+                continue
+            a, b, fa = x[idx], x[idx + 1], f[idx]
+            for _ in range(_AXIS_BISECT):
+                mid = 0.5 * (a + b)
+                fm = _axis_values(geom, pose, mid, root, elbow, lo, hi)[0]
+                same = fm * fa > 0.0
+                a, fa = np.where(same, mid, a), np.where(same, fm, fa)
+                b = np.where(same, b, mid)
+            th1 = 0.5 * (a + b)
+            f, t6 = _axis_values(geom, pose, th1, root, elbow, lo, hi)
+            good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+            if not good.any():
+                continue
+            th1, t6 = th1[good], t6[good]
+            _, theta, _ = branch_eval(geom, pose, t6, 1.0, elbow, theta1=th1)
+            C = _branch_terms(geom, pose, t6, 1.0, elbow, theta1=th1)[2]
+            for row, r in zip(theta, C):
+                thetas.append(row)
+                branches.append([1.0 if r >= 0.0 else -1.0, elbow])
+    return np.array(thetas, dtype=float).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+
+
+def _centre_distance(geom, pose, t6):
+    """|C_xy| (m), the distance of C from axis 1, at each theta6 of t6 (ndarray)."""
+    u, v, w, c0 = pose
+    ct, st = np.cos(t6), np.sin(t6)
+    return np.hypot(c0[0] - geom.a5 * (ct * u[0] - st * v[0]),
+                    c0[1] - geom.a5 * (ct * u[1] - st * v[1]))
+
+
 def _trig_eval(a_k, b_k, t, derivatives=0):
     """Evaluate g = sum a_k cos kt + b_k sin kt and its first ``derivatives`` derivatives."""
     angle = np.multiply.outer(t, _K)
@@ -536,6 +677,7 @@ def solve_all(geom, T_base_flange):
         # g vanishes identically or is not a clean degree-10 polynomial: scan every branch.
         flat = np.array([[0.0, 2.0 * np.pi]])
         t = np.zeros(0)
+    axis = axis_windows(geom, pose)
     theta, branch, unresolved = _assign_and_polish(geom, pose, t)
     # Roots that would not polish (a square-root corner at the reach boundary) are searched
     # again around their position, like the stretches where g is below its noise.
@@ -545,6 +687,14 @@ def solve_all(geom, T_base_flange):
         th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
         theta = np.concatenate([theta, th])
         branch = np.concatenate([branch, br])
+    if axis:
+        # Where C passes close to axis 1 the theta1 search replaces the theta6 search.
+        keep = _centre_distance(geom, pose, theta[:, 5]) >= _AXIS_HANDOFF
+        theta, branch = theta[keep], branch[keep]
+        for lo, hi in axis:
+            th, br = _scan_axis(geom, pose, lo, hi)
+            theta = np.concatenate([theta, th])
+            branch = np.concatenate([branch, br])
     return theta, branch
 
 
@@ -565,6 +715,11 @@ def _assign_and_polish(geom, pose, t):
         # The branch that vanishes at a root of g; a second one only where both nearly
         # vanish (the two elbows meeting at the reach boundary).
         best = min(af)
+        if best == math.inf:
+            # Polished beyond the reach boundary (every branch out of reach): the root
+            # belongs to the two elbows meeting there; the boundary scan resolves it.
+            unresolved.append(t6)
+            continue
         for (sh, el), a in zip(BRANCHES, af):
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
                 continue
@@ -579,6 +734,8 @@ def _assign_and_polish(geom, pose, t):
             if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:
                 thetas.append(theta)
                 branches.append((float(sh), float(el)))
+            elif abs(K) > 1.0 + 1e-12:
+                unresolved.append(ts)
     return (np.array(thetas, dtype=float).reshape(-1, 6),
             np.array(branches, dtype=float).reshape(-1, 2), np.array(unresolved))
 
