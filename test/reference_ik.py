@@ -184,11 +184,21 @@ def _elbow_search(pose, n_boundary, n_elbow, width=3e-3):
 
         k = reach(t)[0]
         for level in (1.0, -1.0):
-            for tb in _roots_on_grid(k - level, lambda x: reach(np.array([x]))[0][0] - level, t):
-                step = t[1] - t[0]
-                # The reachable side of the boundary: |cos| < 1 there.
-                side = -1.0 if abs(reach(np.array([tb - 1e-7]))[0][0]) < 1.0 else 1.0
-                far = tb + side * step
+            excess = k * level - 1.0            # > 0 out of reach
+            idx = np.flatnonzero(np.isfinite(excess[:-1]) & (excess[:-1] * excess[1:] <= 0.0))
+            for i in idx:
+                # Bisect to the boundary and keep the end that is out of reach (or on it),
+                # so that [tb, far] brackets every cos_elbow = level cos(psi).
+                out, inside = (t[i], t[i + 1]) if excess[i] >= 0.0 else (t[i + 1], t[i])
+                far = inside
+                for _ in range(80):
+                    mid = 0.5 * (out + inside)
+                    if reach(np.array([mid]))[0][0] * level - 1.0 >= 0.0:
+                        out = mid
+                    else:
+                        inside = mid
+                tb = out
+                far = tb + np.sign(far - tb) * (t[1] - t[0])
 
                 def t6_of(psi):
                     # Solve cos_elbow(t6) = level cos(psi) between tb and far (vectorised).
@@ -209,7 +219,10 @@ def _elbow_search(pose, n_boundary, n_elbow, width=3e-3):
                     theta1 = np.arctan2(shoulder * C[:, 1], shoulder * C[:, 0])
                     inner = psi if level > 0 else np.pi - psi
                     th = _plane_arm(pose.model, theta1, radial, C[:, 2] - pose.d[0], inner)
-                    return pose.condition(th, t6)[0], th, t6
+                    # psi beyond what [tb, far] brackets: undefined here.
+                    bracketed = reach(np.array([far]))[0][0] * level <= np.cos(psi)
+                    f = pose.condition(th, t6)[0]
+                    return np.where(bracketed, f, np.nan), th, t6
 
                 s = np.linspace(-width, width, n_elbow + 1)
                 for psi in _roots_on_grid(f_of(s)[0], lambda y: f_of(np.array([y]))[0][0], s):

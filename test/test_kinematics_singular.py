@@ -1,0 +1,266 @@
+"""
+The singular families: C on axis 1, the elbow at full stretch or fold, theta5 in {0, pi}.
+
+Each family is generated in DH angles straight from the DH table (no solver code), at the
+offsets 0, 1e-12, 1e-9, 1e-7 and 1e-5 from its singularity, on the paper's geometry and on
+the real MA1400's. The judge is the dense-search reference of ``reference_ik`` with its
+theta1 and elbow-angle searches: ``ik_all`` must return its solution set, one row per
+solution, every row FK-verified, and ``ik`` the solution nearest the seed.
+"""
+
+import math
+
+from conftest import FK_TOL, wrap
+from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics.config import DEFAULTS
+from ma1400_ik.kinematics.transforms import pose_errors
+import numpy as np
+import pytest
+from reference_ik import dh_matrix, reference_solutions
+
+OFFSETS = (0.0, 1e-12, 1e-9, 1e-7, 1e-5)
+#: How closely a returned row must match a reference row or the source (rad). At a double
+#: root a pose exact to rounding pins the joints only to about sqrt(1e-16).
+SINGULAR_Q_TOL = 1e-6
+#: Two rows closer than this (rad, every joint) are called near-duplicates here.
+NEAR_DUPLICATE = 1e-6
+#: Joint limits wide enough that every solution is legal (two windings of each joint).
+WIDE = 2.0 * math.pi
+
+
+def paper_model(**overrides):
+    """The paper's geometry (Wu et al. 2015, Table I), wide limits."""
+    builder = getattr(RobotModel, 'wu2015', RobotModel.ma1400)
+    return _widened(builder(), overrides)
+
+
+def real_model(**overrides):
+    """The real MA1400 geometry and joint signs, wide limits."""
+    params = dict(DEFAULTS)
+    params['dh.a'] = [0.150, 0.614, 0.200, 0.0, 0.030, 0.0]
+    params['dh.d'] = [0.450, 0.0, 0.0, 0.640, 0.0, 0.200]
+    params['joint_sign'] = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0]
+    return _widened(RobotModel.from_parameters(params), overrides)
+
+
+def _widened(model, overrides):
+    params = dict(DEFAULTS)
+    params['dh.a'] = model.dh.a.tolist()
+    params['dh.d'] = model.dh.d.tolist()
+    params['dh.alpha'] = model.dh.alpha.tolist()
+    params['dh.theta_offset'] = model.dh.theta_offset.tolist()
+    params['joint_sign'] = model.joint_sign.tolist()
+    params['joint_offset'] = model.joint_offset.tolist()
+    params['joint_limits.lower'] = [-WIDE] * 6
+    params['joint_limits.upper'] = [WIDE] * 6
+    params.update(overrides)
+    return RobotModel.from_parameters(params)
+
+
+GEOMETRIES = {'paper': paper_model, 'real': real_model}
+_MODELS = {}
+
+
+def geometry(name):
+    if name not in _MODELS:
+        _MODELS[name] = GEOMETRIES[name]()
+    return _MODELS[name]
+
+
+# ---------------------------------------------------------------------------- generators
+# DH angles theta (rad) built from the DH table only; beta = atan2(d4, a3) is the angle of
+# the forearm, so the elbow angle is phi = theta3 + beta (0: full stretch, pi: fold).
+
+def _forearm(model):
+    a, d = model.dh.a, model.dh.d
+    return math.hypot(a[2], d[3]), math.atan2(d[3], a[2])
+
+
+def centre_on_axis(model, rng, offset, theta5=None):
+    """
+    DH angles whose frame-4 origin C is ``offset`` (m) from axis 1, signed along x1.
+
+    The radial coordinate of C in the arm plane is a1 + a2 cos t2 + L cos(t2 + t3 + beta).
+    """
+    a = model.dh.a
+    L, beta = _forearm(model)
+    while True:
+        t = rng.uniform(-math.pi, math.pi, 6)
+        k = (offset - a[0] - a[1] * math.cos(t[1])) / L
+        if abs(k) < 0.98:
+            break
+    t[2] = rng.choice([-1.0, 1.0]) * math.acos(k) - beta - t[1]
+    if theta5 is not None:
+        t[4] = theta5
+    return t
+
+
+def elbow_at(model, rng, phi, theta5=None):
+    """DH angles with elbow angle ``phi`` (rad): near 0 full stretch, near pi fold."""
+    _, beta = _forearm(model)
+    t = rng.uniform(-math.pi, math.pi, 6)
+    t[2] = phi - beta
+    if theta5 is not None:
+        t[4] = theta5
+    return t
+
+
+def centre_distance(model, theta):
+    """|C_xy| (m) of DH angles, by multiplying the first four DH matrices."""
+    a, d, alpha = model.dh.a, model.dh.d, model.dh.alpha
+    T = np.eye(4)
+    for i in range(4):
+        T = T @ dh_matrix(np.array([theta[i]]), d[i], a[i], alpha[i])[0]
+    return math.hypot(T[0, 3], T[1, 3])
+
+
+# ---------------------------------------------------------------------------- the judge
+
+def near(S, q):
+    """Max-joint distance (rad, wrapped) from q to the nearest row of S (inf when empty)."""
+    if len(S) == 0:
+        return math.inf
+    return float(np.min(np.max(np.abs(wrap(S - q)), axis=1)))
+
+
+def closest_pair(S):
+    gaps = [np.max(np.abs(wrap(S[i] - S[j]))) for i in range(len(S)) for j in range(i)]
+    return min(gaps) if gaps else math.inf
+
+
+def judge(model, theta, seed_offset=1e-4, rng=None):
+    """
+    Check ik_all and ik on the pose of DH angles ``theta``; return a list of defects.
+
+    Defects: source missed, a reference row missed, rows the reference does not have,
+    near-duplicates, unverified rows, ik not returning the nearest solution or failing.
+    """
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    S = model.ik_all(T, within_limits=False)
+    ref = model.theta_to_q(reference_solutions(model, T, singular=True))
+    bad = []
+    if near(S, q) > SINGULAR_Q_TOL:
+        bad.append('source missed (%.2g)' % near(S, q))
+    missed = [r for r in ref if near(S, r) > SINGULAR_Q_TOL]
+    if missed:
+        bad.append('%d of %d reference rows missed' % (len(missed), len(ref)))
+    extra = [s for s in S if near(ref, s) > SINGULAR_Q_TOL]
+    if extra:
+        bad.append('%d rows not in the reference' % len(extra))
+    if len(S) != len(ref):
+        bad.append('%d rows, reference %d' % (len(S), len(ref)))
+    if closest_pair(S) <= NEAR_DUPLICATE:
+        bad.append('near-duplicate rows (%.2g)' % closest_pair(S))
+    if len(S):
+        pe, oe = pose_errors(model.fk(S), T)
+        if not (np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)):
+            bad.append('unverified row')
+    rng = rng or np.random.default_rng(0)
+    for seed in (q, q + rng.uniform(-seed_offset, seed_offset, 6)):
+        r = model.ik(T, seed=seed)
+        if not r.success:
+            bad.append('ik %s' % r.status)
+            continue
+        pe, oe = pose_errors(model.fk(r.q), T)
+        if not (pe <= FK_TOL and oe <= FK_TOL):
+            bad.append('ik unverified')
+        # The nearest solution: every reference row at its winding nearest the seed.
+        wound = ref + 2.0 * math.pi * np.round((seed - ref) / (2.0 * math.pi))
+        best = np.min(np.max(np.abs(wound - seed), axis=1)) if len(ref) else math.inf
+        got = float(np.max(np.abs(r.q - seed)))
+        if got > best + SINGULAR_Q_TOL:
+            bad.append('ik moved %.3g, nearest %.3g' % (got, best))
+    return bad
+
+
+def family_poses(name, model, offset, theta5, count, seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        if name == 'axis':
+            out.append(centre_on_axis(model, rng, offset * rng.choice([-1.0, 1.0]), theta5))
+        elif name == 'stretch':
+            out.append(elbow_at(model, rng, offset * rng.choice([-1.0, 1.0]), theta5))
+        else:
+            out.append(elbow_at(model, rng, math.pi + offset * rng.choice([-1.0, 1.0]),
+                                theta5))
+    return out
+
+
+# ---------------------------------------------------------------------------- tests
+
+def test_generators_put_the_pose_where_they_say():
+    for name in GEOMETRIES:
+        model = geometry(name)
+        rng = np.random.default_rng(5)
+        for offset in OFFSETS:
+            theta = centre_on_axis(model, rng, offset)
+            assert centre_distance(model, theta) == pytest.approx(offset, abs=1e-14)
+            theta = elbow_at(model, rng, offset)
+            assert theta[2] + _forearm(model)[1] == pytest.approx(offset, abs=1e-15)
+
+
+@pytest.mark.parametrize('family', ['axis', 'stretch', 'fold'])
+@pytest.mark.parametrize('offset', OFFSETS)
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_family_matches_the_reference(name, family, offset):
+    model = geometry(name)
+    seed = 1000 * OFFSETS.index(offset) + 17 * len(family) + len(name)
+    rng = np.random.default_rng(seed)
+    for theta in family_poses(family, model, offset, None, 3, seed):
+        assert judge(model, theta, rng=rng) == [], theta.tolist()
+
+
+@pytest.mark.parametrize('theta5', [0.0, 1e-9, -1e-9, math.pi])
+@pytest.mark.parametrize('family', ['axis', 'stretch'])
+@pytest.mark.parametrize('offset', [0.0, 1e-9, 1e-5])
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_theta5_zero_or_pi_with_a_singular_arm(name, family, offset, theta5):
+    model = geometry(name)
+    seed = 7 + 1000 * [0.0, 1e-9, 1e-5].index(offset) + int(1e9 * theta5) + len(family)
+    rng = np.random.default_rng(seed)
+    for theta in family_poses(family, model, offset, theta5, 2, seed):
+        assert judge(model, theta, rng=rng) == [], theta.tolist()
+
+
+# The issue's reproductions (joint values on the paper's geometry, its default limits).
+THETA5_PI_ON_AXIS = [-2.9048263151512286, -0.06427974161672667, -1.3718264607618174,
+                     2.2104192633333324, 3.141592653589793, 0.1579849734831229]
+WRONG_JOINT_LIMITS_ON_AXIS = [2.608157255074704, 0.9831053381107595, 1.894576840376752,
+                              0.009476625842266717, 2.933345717634444, 2.9596045412672933]
+ON_AXIS_MOVED_2_9 = [1.809923784172467, 1.8840042740110348, 1.2717395561479794,
+                     -1.1215413512069445, -0.5736127903910115, -0.8142388162314917]
+STRETCH_1E_5_THREE_OF_FOUR = [1.0762804890789495, 0.2274021440217564, -1.3231049675460234,
+                              -1.9583342902396255, -0.09411321306372056, -1.105593468292804]
+FOLD_POINT_41_ROWS = np.array([
+    [-0.43356418607269936, -0.8086700707606795, -0.39758623367897855, 1.0221486139224925],
+    [-0.9010768182387368, 0.3935135951785091, 0.18222957510360108, -0.3530843538754187],
+    [0.009091984814779982, 0.43726395582714356, -0.8992872559680392, 1.258153379224253],
+    [0.0, 0.0, 0.0, 1.0]])
+
+
+@pytest.mark.parametrize('q, count', [(THETA5_PI_ON_AXIS, 4), (WRONG_JOINT_LIMITS_ON_AXIS, 8),
+                                      (ON_AXIS_MOVED_2_9, 8), (STRETCH_1E_5_THREE_OF_FOUR, 4)])
+def test_issue_reproductions(q, count):
+    model = getattr(RobotModel, 'wu2015', RobotModel.ma1400)()
+    q = np.array(q)
+    T = model.fk(q)
+    S = model.ik_all(T, within_limits=False)
+    assert len(S) == count
+    assert near(S, q) <= 1e-9
+    r = model.ik(T, seed=q)
+    assert r.success and r.status == 'success', r.status
+    assert np.max(np.abs(r.q - q)) <= 1e-9
+    assert judge(paper_model(), model.q_to_theta(q)) == []
+
+
+def test_fold_point_pose_gives_one_row_per_solution():
+    model = getattr(RobotModel, 'wu2015', RobotModel.ma1400)()
+    S = model.ik_all(FOLD_POINT_41_ROWS, within_limits=False)
+    ref = model.theta_to_q(reference_solutions(model, FOLD_POINT_41_ROWS, n=400000,
+                                               singular=True))
+    assert len(ref) == 10
+    assert len(S) == 10
+    for r in ref:
+        assert near(S, r) <= SINGULAR_Q_TOL
