@@ -26,6 +26,11 @@ TWO_PI = 2.0 * math.pi
 DEFAULT_TOLERANCE = 1e-10
 #: Two solutions closer than this (rad, every joint) are the same solution.
 DUPLICATE_TOLERANCE = 1e-7
+#: Rows up to this far apart (rad) are also one solution when the midpoint between them
+#: solves the pose as well as they do, to within MERGE_NOISE (m + rad): see
+#: _verified_solutions. This ties the deduplication to the conditioning at the root.
+MERGE_RADIUS = 1e-4
+MERGE_NOISE = 1e-14
 #: Limits are widened by this much (rad) so a solution exactly on a limit is kept.
 LIMIT_SLACK = 1e-9
 #: The warm-start fast path is used only within this distance (rad) of the seed.
@@ -261,10 +266,14 @@ class RobotModel:
         n = 0 if _not_finite(prev) else Ts.shape[0]
         rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
         i, block, rate = 0, _BLOCK_MIN, 0.0
+        # After a block that solved nothing, blocks wait until the warm path certifies a
+        # pose again (the path is smooth again): a run of unreachable poses is not retried
+        # as a block at every pose.
+        blocks_on = True
         while i < n:
             # Many poses at once where the path is smooth (see _path_block); the answers are
             # those of the pose-by-pose chain below, which takes over wherever a block stops.
-            if not self.geometry.spherical and rigid[i]:
+            if blocks_on and not self.geometry.spherical and rigid[i]:
                 m = min(block, n - i)
                 m = int(np.argmin(rigid[i:i + m])) if not rigid[i:i + m].all() else m
                 Qb, tb, t_start = self._path_block(Ts[i:i + m], prev, rate, max_step)
@@ -276,6 +285,7 @@ class RobotModel:
                     block = min(2 * block, _BLOCK_MAX) if k == m else _BLOCK_MIN
                     continue
                 block = _BLOCK_MIN
+                blocks_on = False
             # ik()'s certified warm path without its per-call argument checks; anything
             # else (an invalid pose, an uncertified answer) goes through ik() itself.
             r = None
@@ -283,6 +293,7 @@ class RobotModel:
                 local, certified = self._ik_local(Ts[i], prev)
                 if certified:
                     r = self._check_step(local, prev, max_step)
+                    blocks_on = True
             if r is None:
                 r = self.ik(Ts[i], prev, max_step=max_step)
             if r.success:
@@ -321,8 +332,22 @@ class RobotModel:
         # Keep the most accurate of each group of duplicates.
         order = np.argsort(pe + oe, kind='stable')
         Q, branches, pe, oe = Q[order], branches[order], pe[order], oe[order]
-        near = np.max(np.abs(_wrap(Q[:, None, :] - Q[None, :, :])), axis=-1) <= DUPLICATE_TOLERANCE
-        duplicate = np.any(np.tril(near, -1), axis=1)
+        dist = np.max(np.abs(_wrap(Q[:, None, :] - Q[None, :, :])), axis=-1)
+        near = np.tril(dist <= DUPLICATE_TOLERANCE, -1)
+        # Rows a little further apart are one solution when the straight path between them
+        # is a solution too, to rounding: the midpoint's FK residual is no worse than theirs
+        # (a double or near-double root, where the pose pins the joints only loosely). Two
+        # distinct roots always have a residual bump between them.
+        i, j = np.nonzero(np.tril((dist > DUPLICATE_TOLERANCE) & (dist <= MERGE_RADIUS), -1))
+        if i.size:
+            mid = Q[j] + 0.5 * _wrap(Q[i] - Q[j])
+            pm, om = pose_errors(self.fk(mid), T)
+            res = pe + oe
+            same = pm + om <= 2.0 * np.maximum(res[i], res[j]) + MERGE_NOISE
+            near[i[same], j[same]] = True
+        duplicate = np.zeros(Q.shape[0], dtype=bool)
+        for a in range(Q.shape[0]):      # most accurate first: a row goes if a kept one is near
+            duplicate[a] = bool(np.any(near[a, :a] & ~duplicate[:a]))
         keep = np.flatnonzero(~duplicate)
         return Q[keep], branches[keep], pe[keep], oe[keep]
 

@@ -74,7 +74,9 @@ _AXIS_HANDOFF = 1e-3
 _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
 _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
-_AXIS_BISECT = 56
+_AXIS_ITERATIONS = 60
+_AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
+_AXIS_ELBOWS = np.array([[1.0], [-1.0], [1.0], [-1.0]])
 
 
 class Geometry:
@@ -590,8 +592,11 @@ def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
     """f along the axis search (NaN where undefined) and the theta6 it used."""
     t6 = _axis_t6(geom, pose, theta1, root, lo, hi)
     tv = np.where(np.isfinite(t6), t6, lo)
-    f, _, ok = branch_eval(geom, pose, tv, 1.0, elbow, theta1=theta1)
-    return np.where(np.isfinite(t6) & ok, f, np.nan), t6
+    terms = _branch_terms(geom, pose, tv, 1.0, elbow, theta1=theta1)
+    K, P2, c23n, s23n, z4 = terms[3], terms[5], terms[6], terms[7], terms[9]
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    f = -(c23n * z4[2] + s23n * (c1 * z4[0] + s1 * z4[1])) / P2
+    return np.where(np.isfinite(t6) & (np.abs(K) <= 1.0 + 1e-12), f, np.nan), t6
 
 
 def _scan_axis(geom, pose, lo, hi):
@@ -602,38 +607,65 @@ def _scan_axis(geom, pose, lo, hi):
     so the search runs over theta1 instead: the arm plane is fixed, theta6 follows in closed
     form from C lying in it (two roots), and C's signed radial coordinate picks the
     shoulder. On the axis itself every theta1 places C, and the coplanarity condition alone
-    fixes theta1, as it should.
+    fixes theta1, as it should. Sign changes on a theta1 grid are closed by the Illinois
+    method, all at once.
 
     :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
     """
-    x = _AXIS_THETA1
-    thetas, branches = [], []
-    for root in (1.0, -1.0):
-        for elbow in (1.0, -1.0):
-            f, _ = _axis_values(geom, pose, x, root, elbow, lo, hi)
-            idx = np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:])
-                                 & (f[:-1] * f[1:] <= 0.0))
-            if idx.size == 0:
+    x = _AXIS_THETA1[None, :]
+    roots, elbows = _AXIS_ROOTS, _AXIS_ELBOWS
+    f, _ = _axis_values(geom, pose, x, roots, elbows, lo, hi)
+    row, col = np.nonzero(np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:])
+                          & (f[:, :-1] * f[:, 1:] <= 0.0))
+    if row.size == 0:
+        return np.zeros((0, 6)), np.zeros((0, 2))
+    root, elbow = roots[row, 0], elbows[row, 0]
+    a, b = _AXIS_THETA1[col], _AXIS_THETA1[col + 1]
+    fa, fb = f[row, col], f[row, col + 1]
+    side = np.zeros(a.shape)
+    x = a
+    for _ in range(_AXIS_ITERATIONS):
+        denom = fb - fa
+        x = np.where(denom != 0.0, (a * fb - b * fa) / np.where(denom != 0.0, denom, 1.0),
+                     0.5 * (a + b))
+        x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
+        fx = _axis_values(geom, pose, x, root, elbow, lo, hi)[0]
+        fx = np.where(np.isfinite(fx), fx, 0.0)
+        same = fx * fa > 0.0
+        a, fa = np.where(same, x, a), np.where(same, fx, fa)
+        b, fb = np.where(same, b, x), np.where(same, fb, fx)
+        fb = np.where(same & (side > 0), 0.5 * fb, fb)
+        fa = np.where(~same & (side < 0), 0.5 * fa, fa)
+        side = np.where(same, 1.0, -1.0)
+        if np.all((np.abs(fx) <= _F_TOL) | (b - a <= 4e-16 * np.maximum(1.0, np.abs(a)))):
+            break
+    f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
+    good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+    if not good.any():
+        return np.zeros((0, 6)), np.zeros((0, 2))
+    x, t6, elbow = x[good], t6[good], elbow[good]
+    _, theta, _ = branch_eval(geom, pose, t6, 1.0, elbow, theta1=x)
+    r = _branch_terms(geom, pose, t6, 1.0, elbow, theta1=x)[2]
+    branch = np.stack([np.where(r >= 0.0, 1.0, -1.0), elbow], axis=-1)
+    return theta, branch
+
+
+def _subtract_intervals(windows, holes):
+    """The parts of the intervals ``windows`` outside every hole (holes taken mod 2 pi)."""
+    shifted = [(lo + k * 2.0 * np.pi, hi + k * 2.0 * np.pi) for lo, hi in holes
+               for k in (-1, 0, 1, 2)]
+    for lo, hi in shifted:
+        out = []
+        for a, b in windows:
+            if b <= lo or a >= hi:
+                out.append((a, b))
                 continue
-            a, b, fa = x[idx], x[idx + 1], f[idx]
-            for _ in range(_AXIS_BISECT):
-                mid = 0.5 * (a + b)
-                fm = _axis_values(geom, pose, mid, root, elbow, lo, hi)[0]
-                same = fm * fa > 0.0
-                a, fa = np.where(same, mid, a), np.where(same, fm, fa)
-                b = np.where(same, b, mid)
-            th1 = 0.5 * (a + b)
-            f, t6 = _axis_values(geom, pose, th1, root, elbow, lo, hi)
-            good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
-            if not good.any():
-                continue
-            th1, t6 = th1[good], t6[good]
-            _, theta, _ = branch_eval(geom, pose, t6, 1.0, elbow, theta1=th1)
-            C = _branch_terms(geom, pose, t6, 1.0, elbow, theta1=th1)[2]
-            for row, r in zip(theta, C):
-                thetas.append(row)
-                branches.append([1.0 if r >= 0.0 else -1.0, elbow])
-    return np.array(thetas, dtype=float).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+            if a < lo:
+                out.append((a, lo))
+            if b > hi:
+                out.append((hi, b))
+        windows = out
+    return windows
 
 
 def _centre_distance(geom, pose, t6):
@@ -683,7 +715,8 @@ def solve_all(geom, T_base_flange):
     # again around their position, like the stretches where g is below its noise.
     windows = ([(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
                + [(x - 1e-4, x + 1e-4) for x in unresolved])
-    for a, b in windows:
+    # Where C passes near axis 1 the theta1 search below covers the scan's work.
+    for a, b in _subtract_intervals(windows, axis):
         th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
         theta = np.concatenate([theta, th])
         branch = np.concatenate([branch, br])
