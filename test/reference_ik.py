@@ -21,8 +21,11 @@ import numpy as np
 
 #: FK acceptance of a reference root (max abs entry of the 4 x 4 difference).
 REFERENCE_FK = 1e-9
-#: Rows of the reference closer than this (rad, every joint) are one solution.
-REFERENCE_DUPLICATE = 1e-6
+#: Rows of the reference closer than this (rad, every joint) are one solution; so are rows
+#: within REFERENCE_MERGE whose connecting segment is a solution to REFERENCE_NOISE.
+REFERENCE_DUPLICATE = 1e-7
+REFERENCE_MERGE = 1e-4
+REFERENCE_NOISE = 1e-14
 
 
 def dh_matrix(theta, d, a, alpha):
@@ -114,11 +117,58 @@ def _bisect(f, lo, hi, flo, iterations=60):
     return 0.5 * (lo + hi)
 
 
+#: A grid value below this that is a local minimum of |f| is examined for a near-double root.
+_DIP = 1e-5
+#: |f| at a dip's extremum below this is a double root (the pose is on a fold to rounding).
+_TOUCH = 1e-15
+
+
+def _golden_min(f, lo, hi, iterations=80):
+    """Minimise f over [lo, hi] by golden-section search; return the argument."""
+    r = (np.sqrt(5.0) - 1.0) / 2.0
+    a, b = lo, hi
+    c, d = b - r * (b - a), a + r * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iterations):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - r * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + r * (b - a)
+            fd = f(d)
+    return 0.5 * (a + b)
+
+
 def _roots_on_grid(f_grid, f_scalar, x):
-    """Bisected sign changes of f on the grid x (f_grid: values on x, NaN where undefined)."""
+    """
+    Roots of f on the grid x (f_grid: values on x, NaN where undefined).
+
+    Sign changes are bisected. A local minimum of |f| without a sign change (two roots
+    within one grid cell, near a fold) is searched for the extremum of f between its
+    neighbours: past zero, both crossings are bisected; touching zero, it is a double root.
+    """
     f = f_grid
-    idx = np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:]) & (f[:-1] * f[1:] <= 0.0))
-    return [_bisect(f_scalar, x[i], x[i + 1], f[i]) for i in idx]
+    finite = np.isfinite(f)
+    idx = np.flatnonzero(finite[:-1] & finite[1:] & (f[:-1] * f[1:] <= 0.0))
+    out = [_bisect(f_scalar, x[i], x[i + 1], f[i]) for i in idx]
+    af = np.abs(np.where(finite, f, np.inf))
+    dips = np.flatnonzero((af[1:-1] < _DIP) & (af[1:-1] <= af[:-2]) & (af[1:-1] <= af[2:])
+                          & (f[:-2] * f[1:-1] > 0.0) & (f[2:] * f[1:-1] > 0.0)) + 1
+    for i in dips:
+        sign = np.sign(f[i])
+        lo, hi = x[i - 1], x[i + 1]
+        xm = _golden_min(lambda y: sign * f_scalar(y), lo, hi)
+        fm = f_scalar(xm)
+        if not np.isfinite(fm):
+            continue
+        if sign * fm < 0.0:
+            out.append(_bisect(f_scalar, lo, xm, f[i - 1]))
+            out.append(_bisect(f_scalar, xm, hi, fm))
+        elif abs(fm) <= _TOUCH:
+            out.append(xm)
+    return out
 
 
 def _theta6_search(pose, n):
@@ -254,10 +304,29 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
             errors.append(err)
     if not rows:
         return np.zeros((0, 6))
-    rows = np.array(rows)[np.argsort(errors, kind='stable')]
+    order = np.argsort(errors, kind='stable')
+    rows, errors = np.array(rows)[order], np.array(errors)[order]
     keep = []
     for i, r in enumerate(rows):
-        if all(np.max(np.abs(np.angle(np.exp(1j * (r - rows[j]))))) > REFERENCE_DUPLICATE
-               for j in keep):
+        if not any(_same_solution(model, T_flange, r, rows[j], errors[i], errors[j])
+                   for j in keep):
             keep.append(i)
     return rows[keep]
+
+
+def _same_solution(model, T_flange, r, s, err_r, err_s):
+    """
+    Tell whether two reference rows are one solution.
+
+    Closer than ``REFERENCE_DUPLICATE``, or within ``REFERENCE_MERGE`` with the straight
+    segment between them solving the pose as well as they do (to ``REFERENCE_NOISE``): a
+    double root found twice. Two distinct roots have a residual bump between them.
+    """
+    step = np.angle(np.exp(1j * (s - r)))
+    gap = np.max(np.abs(step))
+    if gap <= REFERENCE_DUPLICATE:
+        return True
+    if gap > REFERENCE_MERGE:
+        return False
+    worst = max(np.abs(model.dh.fk(r + a * step) - T_flange).max() for a in (0.25, 0.5, 0.75))
+    return worst <= 2.0 * max(err_r, err_s) + REFERENCE_NOISE

@@ -114,6 +114,71 @@ def centre_distance(model, theta):
     return math.hypot(T[0, 3], T[1, 3])
 
 
+def jacobian(model, theta):
+    """Geometric Jacobian (6, 6) of the flange (linear; angular) and the flange pose (4, 4)."""
+    a, d, alpha = model.dh.a, model.dh.d, model.dh.alpha
+    T = np.eye(4)
+    origins, axes = [T[:3, 3].copy()], [T[:3, 2].copy()]
+    for i in range(6):
+        T = T @ dh_matrix(np.array([theta[i]]), d[i], a[i], alpha[i])[0]
+        origins.append(T[:3, 3].copy())
+        axes.append(T[:3, 2].copy())
+    p = origins[-1]
+    J = np.array([np.r_[np.cross(axes[i], p - origins[i]), axes[i]] for i in range(6)]).T
+    return J, T
+
+
+def fold_pose(model, rng, offset):
+    """
+    A flange pose ``offset`` off a fold point (det J = 0 away from stretch and axis 1).
+
+    theta5 is moved until det J changes sign, and bisected to the fold; the pose is then
+    moved by ``offset`` along the normal of the fold (the left null vector of J, as a twist
+    at the flange origin). On one side of the fold two solutions are near, on the other none.
+
+    :return: (T_flange (4, 4), DH angles of the fold point (6,)).
+    """
+    L, beta = _forearm(model)
+    while True:
+        theta = rng.uniform(-math.pi, math.pi, 6)
+        if abs(math.sin(theta[2] + beta)) < 0.2 or centre_distance(model, theta) < 0.1:
+            continue
+        grid = np.linspace(-math.pi, math.pi, 721)
+
+        def det(t5):
+            th = theta.copy()
+            th[4] = t5
+            return np.linalg.det(jacobian(model, th)[0])
+
+        values = np.array([det(t5) for t5 in grid])
+        changes = np.flatnonzero(values[:-1] * values[1:] < 0.0)
+        if changes.size:
+            break
+    i = rng.choice(changes)
+    lo, hi, flo = grid[i], grid[i + 1], values[i]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        fm = det(mid)
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    theta[4] = 0.5 * (lo + hi)
+    J, T = jacobian(model, theta)
+    n = np.linalg.svd(J)[0][:, -1]                    # normal of the range of J
+    v, omega = offset * n[:3], offset * n[3:]
+    angle = np.linalg.norm(omega)
+    R = np.eye(3)
+    if angle > 0.0:
+        k = omega / angle
+        K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        R = np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * K @ K
+    out = np.eye(4)
+    out[:3, :3] = R @ T[:3, :3]
+    out[:3, 3] = T[:3, 3] + v
+    return out, theta
+
+
 # ---------------------------------------------------------------------------- the judge
 
 def near(S, q):
@@ -128,19 +193,21 @@ def closest_pair(S):
     return min(gaps) if gaps else math.inf
 
 
-def judge(model, theta, seed_offset=1e-4, rng=None):
+def judge(model, theta, seed_offset=1e-4, rng=None, T=None):
     """
     Check ik_all and ik on the pose of DH angles ``theta``; return a list of defects.
 
     Defects: source missed, a reference row missed, rows the reference does not have,
     near-duplicates, unverified rows, ik not returning the nearest solution or failing.
+    With ``T`` given, ``theta`` only seeds ``ik`` (it need not solve T).
     """
     q = model.theta_to_q(theta)
-    T = model.fk(q)
+    source = T is None
+    T = model.fk(q) if source else T
     S = model.ik_all(T, within_limits=False)
     ref = model.theta_to_q(reference_solutions(model, T, singular=True))
     bad = []
-    if near(S, q) > SINGULAR_Q_TOL:
+    if source and near(S, q) > SINGULAR_Q_TOL:
         bad.append('source missed (%.2g)' % near(S, q))
     missed = [r for r in ref if near(S, r) > SINGULAR_Q_TOL]
     if missed:
@@ -160,7 +227,8 @@ def judge(model, theta, seed_offset=1e-4, rng=None):
     for seed in (q, q + rng.uniform(-seed_offset, seed_offset, 6)):
         r = model.ik(T, seed=seed)
         if not r.success:
-            bad.append('ik %s' % r.status)
+            if len(ref) or r.status != 'unreachable':
+                bad.append('ik %s' % r.status)
             continue
         pe, oe = pose_errors(model.fk(r.q), T)
         if not (pe <= FK_TOL and oe <= FK_TOL):

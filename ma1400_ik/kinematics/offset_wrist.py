@@ -75,6 +75,8 @@ _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
 _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
 _AXIS_ITERATIONS = 60
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+_TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
 _AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
 _AXIS_ELBOWS = np.array([[1.0], [-1.0], [1.0], [-1.0]])
 
@@ -423,11 +425,13 @@ def _scan_interval(geom, pose, a, b, n=256):
     mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
     ts, ss, es = _bisect_all(geom, pose, t[ti], t[ti + 1], fl[bi, ti],
                              _SHOULDERS[bi, 0], _ELBOWS[bi, 0])
+    P = _as_floats(pose) if mi.size else None
     for bb, tt in zip(mi, mt + 1):
         s, e = _SHOULDERS[bb, 0], _ELBOWS[bb, 0]
-        ts = np.append(ts, _bracket_refine(geom, pose, float(t[tt]), s, e)[0])
-        ss = np.append(ss, s)
-        es = np.append(es, e)
+        for root in _refine_dip(geom, P, float(t[tt - 1]), float(t[tt + 1]), s, e):
+            ts = np.append(ts, root)
+            ss = np.append(ss, s)
+            es = np.append(es, e)
     if ts.size:
         fs, th, okr = branch_eval(geom, pose, ts, ss, es)
         keep = okr & (np.abs(fs) < 1e-9)
@@ -443,6 +447,56 @@ def _scan_interval(geom, pose, a, b, n=256):
                 thetas.append(theta)
                 branches.append([_SHOULDERS[row, 0], e])
     return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+
+
+def _refine_dip(geom, P, lo, hi, s, e):
+    """
+    Roots of f_b in [lo, hi] around a local minimum of |f_b| without a sign change.
+
+    The extremum of f_b is found by golden-section search: past zero, the two crossings are
+    bisected (a close pair near a fold); touching zero to rounding (``_TOUCH``), it is one
+    double root; otherwise there is none (a near-miss is not a solution, however small).
+
+    :return: list of t6 (rad).
+    """
+    def fb(x):
+        return branch_scalar(geom, P, x, s, e)
+
+    sign = 1.0 if fb(0.5 * (lo + hi)) >= 0.0 else -1.0
+    a, b = lo, hi
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = sign * fb(c), sign * fb(d)
+    while b - a > 1e-15 * max(1.0, abs(a)):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = sign * fb(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = sign * fb(d)
+    xm = 0.5 * (a + b)
+    fm = fb(xm)
+    if sign * fm < 0.0:
+        return [_bisect_scalar(fb, lo, xm), _bisect_scalar(fb, xm, hi)]
+    if abs(fm) <= _TOUCH:
+        return [xm]
+    return []
+
+
+def _bisect_scalar(fb, lo, hi):
+    """A root of fb in [lo, hi] (fb(lo) fb(hi) <= 0), by bisection to rounding."""
+    flo = fb(lo)
+    while hi - lo > 4e-16 * max(1.0, abs(lo)):
+        mid = 0.5 * (lo + hi)
+        fm = fb(mid)
+        if fm == 0.0:
+            return mid
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
