@@ -332,3 +332,68 @@ def test_fold_point_pose_gives_one_row_per_solution():
     assert len(S) == 10
     for r in ref:
         assert near(S, r) <= SINGULAR_Q_TOL
+
+
+@pytest.mark.parametrize('offset', OFFSETS + tuple(-x for x in OFFSETS[1:]))
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_fold_points_two_solutions_one_or_none(name, offset):
+    # On one side of a fold two solutions approach each other (about sqrt(offset) apart),
+    # at the fold they are one double root (one row), on the other side there is none.
+    model = geometry(name)
+    rng = np.random.default_rng(31 + len(name))
+    for _ in range(2):
+        T, theta = fold_pose(model, rng, offset)
+        assert judge(model, theta, T=T) == [], (theta.tolist(), offset)
+
+
+def continuum_pose(model, wz, gamma=0.7, height=0.8):
+    """A flange on axis 1 with its axis along +-z: theta1 and theta6 turn together."""
+    a, d = model.dh.a, model.dh.d
+    T = np.eye(4)
+    T[:3, 0] = [math.cos(gamma), math.sin(gamma), 0.0]
+    T[:3, 2] = [0.0, 0.0, wz]
+    T[:3, 1] = np.cross(T[:3, 2], T[:3, 0])
+    T[2, 3] = d[0] + wz * (height - d[5])
+    return T
+
+
+@pytest.mark.parametrize('wz', [1.0, -1.0])
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_continuum_members_are_evenly_spaced_and_ik_takes_the_nearest_point(name, wz):
+    from ma1400_ik.kinematics.offset_wrist import CONTINUUM_SAMPLES
+    model = geometry(name)
+    T = continuum_pose(model, wz)
+    S = model.ik_all(T, within_limits=False)
+    pe, oe = pose_errors(model.fk(S), T)
+    assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    theta = model.q_to_theta(S)
+    spacing = 2.0 * math.pi / CONTINUUM_SAMPLES
+    groups = {}
+    for row in theta:
+        key = tuple(np.round(row[1:5], 6))          # theta2..5 are constant on a branch
+        groups.setdefault(key, []).append(row)
+    assert len(groups) >= 2
+    for rows in groups.values():
+        rows = np.array(rows)
+        assert len(rows) == CONTINUUM_SAMPLES
+        t6 = np.sort(np.mod(rows[:, 5], 2.0 * math.pi))
+        gaps = np.diff(np.r_[t6, t6[0] + 2.0 * math.pi])
+        np.testing.assert_allclose(gaps, spacing, atol=1e-9)
+    # A seed between two members: ik returns the exact point of the circle, not a sample.
+    rng = np.random.default_rng(3)
+    for q in S[::17]:
+        for alpha in (0.4 * spacing, -0.3 * spacing):
+            moved = None
+            for turn in (1.0, -1.0):
+                cand = q.copy()
+                cand[0] += alpha
+                cand[5] += turn * alpha
+                if np.max(pose_errors(model.fk(cand), T)) <= FK_TOL:
+                    moved = cand
+            assert moved is not None
+            seed = moved + rng.uniform(-1e-6, 1e-6, 6)
+            r = model.ik(T, seed=seed)
+            assert r.success
+            assert max(pose_errors(model.fk(r.q), T)) <= FK_TOL
+            assert np.max(np.abs(r.q - seed)) <= 2e-6
+            assert near(S, seed) > 0.2 * spacing

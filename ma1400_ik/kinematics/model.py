@@ -236,10 +236,15 @@ class RobotModel:
             return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
                                     'is within the joint limits.' % Q.shape[0])
         best = Qw[int(np.argmin(np.max(np.abs(Qw - ref), axis=-1)))]
+        message = 'Solved by enumerating all %d solutions.' % Q.shape[0]
+        member = self._nearest_continuum_member(T, Q, best, ref)
+        if member is not None:
+            best = member
+            message = ('The solutions form a continuum (theta1 and theta6 turn together about '
+                       'axis 1); this is its member nearest the seed.')
         T_best = self.fk(best)
         pe, oe = pose_errors(T_best, T)
-        result = IKResult(True, best, 'success', 0, float(pe), float(oe),
-                          'Solved by enumerating all %d solutions.' % Q.shape[0],
+        result = IKResult(True, best, 'success', 0, float(pe), float(oe), message,
                           self.branch_of(best))
         return self._check_step(result, ref if seed_q is not None else None, max_step)
 
@@ -350,6 +355,37 @@ class RobotModel:
             duplicate[a] = bool(np.any(near[a, :a] & ~duplicate[:a]))
         keep = np.flatnonzero(~duplicate)
         return Q[keep], branches[keep], pe[keep], oe[keep]
+
+    def _nearest_continuum_member(self, T, Q, best, ref):
+        """
+        The exact member of a continuum nearest ``ref`` (largest single-joint move), or None.
+
+        A flange axis on axis 1 (w = +-z, p on the axis) makes the solution set a continuum:
+        turning joint 1 by alpha and joint 6 by -+alpha keeps the pose. ``ik_all`` samples it
+        (``offset_wrist.CONTINUUM_SAMPLES`` members per branch); here each sampled member is
+        moved along its circle to the point nearest ``ref``: with both joints moving at unit
+        rate, that point balances their distances to ``ref``.
+        """
+        F = self._flange_pose(T)
+        if not (math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12):
+            return None
+        sampled = float(np.max(np.abs(best - ref)))
+        found, found_dist = None, sampled
+        for q in Q:
+            q = q - TWO_PI * np.round((q - ref) / TWO_PI)        # the winding nearest ref
+            for turn in (1.0, -1.0):
+                dq = np.zeros(6)
+                dq[0], dq[5] = 1.0, turn
+                alpha = -((q[0] - ref[0]) + turn * (q[5] - ref[5])) / 2.0
+                cand = q + alpha * dq
+                cand -= TWO_PI * np.round((cand - ref) / TWO_PI)
+                dist = float(np.max(np.abs(cand - ref)))
+                if not dist < found_dist or not self.within_limits(cand):
+                    continue
+                pe, oe = pose_errors(self.fk(cand), T)
+                if pe <= self.tolerance and oe <= self.tolerance:
+                    found, found_dist = cand, dist
+        return found
 
     def _windings_within_limits(self, Q):
         """Every 2 pi representative of each row of Q that lies within the limits."""

@@ -61,9 +61,10 @@ _SUB_WIDTHS = 2.0 * np.pi / _GRID / _SUBDIVIDE ** np.arange(1, _LEVELS)
 _SUB_ANGLES = [np.multiply.outer(np.arange(_SUBDIVIDE + 1) * w, _K) for w in _SUB_WIDTHS]
 _SUB_COS = [np.cos(a).T for a in _SUB_ANGLES]
 _SUB_SIN = [np.sin(a).T for a in _SUB_ANGLES]
-_CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
+#: Members returned per branch for a continuum of solutions (see _scan_interval).
+CONTINUUM_SAMPLES = 24
 #: theta6 of the members of a continuum: evenly spaced, 2 pi / 24 apart (those in reach).
-_CONTINUUM_T6 = 2.0 * np.pi * np.arange(_CONTINUUM_SAMPLES) / _CONTINUUM_SAMPLES - np.pi
+_CONTINUUM_T6 = 2.0 * np.pi * np.arange(CONTINUUM_SAMPLES) / CONTINUUM_SAMPLES - np.pi
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
 _SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
