@@ -422,7 +422,8 @@ def _scan_interval(geom, pose, a, b, n=256):
     fl, fr = f[:, :-1], f[:, 1:]
     afm = np.abs(f[:, 1:-1])
     # Sign changes, and local minima of |f| that nearly touch zero (tangencies).
-    bi, ti = np.nonzero(fl * fr <= 0.0)
+    # Sign changes with an end out of reach are the reach boundary's (searched below).
+    bi, ti = np.nonzero((fl * fr <= 0.0) & ok[:, :-1] & ok[:, 1:])
     mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
     ts, ss, es = _bisect_all(geom, pose, t[ti], t[ti + 1], fl[bi, ti],
                              _SHOULDERS[bi, 0], _ELBOWS[bi, 0])
@@ -541,9 +542,11 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
 
     :return: list of (theta (6,), elbow sign).
     """
+    P = _as_floats(pose)
+
     def reach_k(x):
-        _, th, ok = branch_eval(geom, pose, np.array(x), shoulder, 1.0)
-        return bool(ok), math.cos(float(th[2]) + geom.beta)
+        K = _reach_cos(geom, P, x, shoulder)
+        return abs(K) <= 1.0 + 1e-12, min(max(K, -1.0), 1.0)
 
     inside, outside = (t_lo, t_hi) if inside_low else (t_hi, t_lo)
     for _ in range(60):
@@ -569,22 +572,45 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
         phi = np.pi - psi if folded else psi
         return branch_eval(geom, pose, tv, shoulder, 1.0, angles=angles, phi=phi)
 
+    def F_scalar(psi):
+        return _branch_scalar_phi(geom, P, t_b + direction * psi * psi / (2.0 * kappa),
+                                  shoulder, math.pi - psi if folded else psi)
+
     Fv = F(sv)
     found = []
     for i in np.flatnonzero(Fv[:-1] * Fv[1:] <= 0.0):
-        lo, hi, flo = sv[i], sv[i + 1], Fv[i]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            fm = float(F(mid))
-            if fm * flo > 0.0:
-                lo, flo = mid, fm
-            else:
-                hi = mid
-        psi = 0.5 * (lo + hi)
+        psi = _bisect_scalar(F_scalar, float(sv[i]), float(sv[i + 1]))
         theta = F(psi, angles=True)[1]
         elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
         found.append((theta, elbow))
     return found
+
+
+def _reach_cos(geom, P, t6, shoulder):
+    """The elbow cosine K of one shoulder at t6 (plain Python; |K| > 1 is out of reach)."""
+    _, _, _, _, _, Cz, rho, _, _, _ = _frame5(geom, P, t6)
+    Px = shoulder * rho - geom.a1
+    Py = geom.d1 - Cz
+    return (Px * Px + Py * Py - geom.k_sub) / geom.k_div
+
+
+def _branch_scalar_phi(geom, P, t6, shoulder, phi):
+    """f_b at t6 with the elbow set by its signed angle phi: branch_eval's phi, in Python."""
+    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - geom.a1
+    Py = geom.d1 - Cz
+    K = math.cos(phi)
+    X = geom.a2 * K + geom.L
+    Y = geom.a2 * math.sin(phi)
+    norm = math.sqrt((Px * Px + Py * Py) * (geom.k_sub + geom.k_div * K))
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / norm
+    s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / norm
+    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
 
 
 def axis_windows(geom, pose):
@@ -770,6 +796,8 @@ def solve_all(geom, T_base_flange):
     # again around their position, like the stretches where g is below its noise.
     windows = ([(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
                + [(x - 1e-4, x + 1e-4) for x in unresolved])
+    if len(windows) > 1:
+        windows = [tuple(iv) for iv in _merge_intervals(np.array(windows), gap=0.0)]
     # Where C passes near axis 1 the theta1 search below covers the scan's work.
     for a, b in _subtract_intervals(windows, axis):
         th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
