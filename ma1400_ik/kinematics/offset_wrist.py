@@ -70,7 +70,7 @@ _SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
-_AXIS_NEAR = 2e-3
+_AXIS_NEAR = 1e-2
 _AXIS_HANDOFF = 1e-3
 _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
@@ -648,12 +648,12 @@ def axis_windows(geom, pose):
     return [(t[first] + (a - 1) * step, t[first] + (b + 1) * step) for a, b in runs]
 
 
-def _axis_t6(geom, pose, theta1, root, lo, hi):
+def _axis_ratio(geom, pose, theta1):
     """
-    theta6 putting C in the arm plane at theta1: ``a5 (A cos t6 - B sin t6) = D``.
+    ``D / (a5 hypot(A, B))`` and ``atan2(B, A)`` of the arm-plane condition at theta1.
 
-    :param root: +-1, which of the two closed-form roots. :return: t6 (NaN outside [lo, hi]
-        or where the plane misses the circle of C).
+    |ratio| > 1: the plane misses the circle of C; |ratio| = 1: it touches it, and the two
+    closed-form roots meet.
     """
     u, v, w, c0 = pose
     c1, s1 = np.cos(theta1), np.sin(theta1)
@@ -661,9 +661,20 @@ def _axis_t6(geom, pose, theta1, root, lo, hi):
     B = c1 * v[1] - s1 * v[0]
     D = c1 * c0[1] - s1 * c0[0]
     R = geom.a5 * np.hypot(A, B)
-    ratio = D / np.where(R > 0.0, R, 1.0)
-    ratio = np.where((R > 0.0) & (np.abs(ratio) <= 1.0), ratio, np.nan)
-    t6 = root * np.arccos(ratio) - np.arctan2(B, A)
+    ratio = np.where(R > 0.0, D / np.where(R > 0.0, R, 1.0), np.inf)
+    return ratio, np.arctan2(B, A)
+
+
+def _axis_t6(geom, pose, theta1, root, lo, hi):
+    """
+    theta6 putting C in the arm plane at theta1: ``a5 (A cos t6 - B sin t6) = D``.
+
+    :param root: +-1, which of the two closed-form roots. :return: t6 (NaN outside [lo, hi]
+        or where the plane misses the circle of C).
+    """
+    ratio, phase = _axis_ratio(geom, pose, theta1)
+    ratio = np.where(np.abs(ratio) <= 1.0, ratio, np.nan)
+    t6 = root * np.arccos(ratio) - phase
     centre = 0.5 * (lo + hi)
     t6 = centre + (np.pi - np.mod(np.pi - (t6 - centre), 2.0 * np.pi))
     return np.where((t6 >= lo) & (t6 <= hi), t6, np.nan)
@@ -693,16 +704,43 @@ def _scan_axis(geom, pose, lo, hi):
 
     :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
     """
-    x = _AXIS_THETA1[None, :]
+    grid = _AXIS_THETA1
     roots, elbows = _AXIS_ROOTS, _AXIS_ELBOWS
-    f, _ = _axis_values(geom, pose, x, roots, elbows, lo, hi)
-    row, col = np.nonzero(np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:])
-                          & (f[:, :-1] * f[:, 1:] <= 0.0))
+    f, _ = _axis_values(geom, pose, grid[None, :], roots, elbows, lo, hi)
+    fin = np.isfinite(f)
+    row, col = np.nonzero(fin[:, :-1] & fin[:, 1:] & (f[:, :-1] * f[:, 1:] <= 0.0))
+    a, b = grid[col], grid[col + 1]
+    fa, fb = f[row, col], f[row, col + 1]
+    # Where the plane stops cutting the circle the two roots meet (|ratio| = 1): the curve
+    # goes on along the other root. Close each such end to the tangency and bracket the
+    # stretch between the last grid point and it.
+    tr, tc = np.nonzero(fin[:, :-1] != fin[:, 1:])
+    if tr.size:
+        inside = np.where(fin[tr, tc], grid[tc], grid[tc + 1])
+        outside = np.where(fin[tr, tc], grid[tc + 1], grid[tc])
+        ratio_out = _axis_ratio(geom, pose, outside)[0]
+        tangent = np.abs(ratio_out) > 1.0
+        tr, inside, outside = tr[tangent], inside[tangent], outside[tangent]
+        f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
+        for _ in range(_AXIS_ITERATIONS):
+            mid = 0.5 * (inside + outside)
+            cut = np.abs(_axis_ratio(geom, pose, mid)[0]) <= 1.0
+            inside, outside = np.where(cut, mid, inside), np.where(cut, outside, mid)
+        f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
+        ends = np.isfinite(f_end) & (f_in * np.nan_to_num(f_end) <= 0.0)
+        if np.any(ends):
+            start = np.where(fin[tr, tc[tangent]], grid[tc[tangent]],
+                             grid[tc[tangent] + 1])[ends]
+            end = inside[ends]
+            row = np.concatenate([row, tr[ends]])
+            a = np.concatenate([a, np.minimum(start, end)])
+            b = np.concatenate([b, np.maximum(start, end)])
+            fs, fe = f_in[ends], f_end[ends]
+            fa = np.concatenate([fa, np.where(start <= end, fs, fe)])
+            fb = np.concatenate([fb, np.where(start <= end, fe, fs)])
     if row.size == 0:
         return np.zeros((0, 6)), np.zeros((0, 2))
     root, elbow = roots[row, 0], elbows[row, 0]
-    a, b = _AXIS_THETA1[col], _AXIS_THETA1[col + 1]
-    fa, fb = f[row, col], f[row, col + 1]
     side = np.zeros(a.shape)
     x = a
     for _ in range(_AXIS_ITERATIONS):
