@@ -72,6 +72,7 @@ _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
 _AXIS_NEAR = 1e-2
 _AXIS_HANDOFF = 1e-3
+_AXIS_MARGIN = 0.1       # rad of theta6 searched over theta1 beyond each side of a pass
 _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
 _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
@@ -846,7 +847,9 @@ def solve_all(geom, T_base_flange):
         keep = _centre_distance(geom, pose, theta[:, 5]) >= _AXIS_HANDOFF
         theta, branch = theta[keep], branch[keep]
         for lo, hi in axis:
-            th, br = _scan_axis(geom, pose, lo, hi)
+            # Searched a margin beyond the pass: at the ends of its theta6 range the theta1
+            # grid thins out, and there the theta6 search's own scans were not run.
+            th, br = _scan_axis(geom, pose, lo - _AXIS_MARGIN, hi + _AXIS_MARGIN)
             theta = np.concatenate([theta, th])
             branch = np.concatenate([branch, br])
     return theta, branch
