@@ -29,13 +29,13 @@ WIDE = 2.0 * math.pi
 
 
 def paper_model(**overrides):
-    """The paper's geometry (Wu et al. 2015, Table I), wide limits."""
+    """Build the paper's geometry (Wu et al. 2015, Table I) with wide limits."""
     builder = getattr(RobotModel, 'wu2015', RobotModel.ma1400)
     return _widened(builder(), overrides)
 
 
 def real_model(**overrides):
-    """The real MA1400 geometry and joint signs, wide limits."""
+    """Build the real MA1400 geometry and joint signs with wide limits."""
     params = dict(DEFAULTS)
     params['dh.a'] = [0.150, 0.614, 0.200, 0.0, 0.030, 0.0]
     params['dh.d'] = [0.450, 0.0, 0.0, 0.640, 0.0, 0.200]
@@ -130,7 +130,7 @@ def jacobian(model, theta):
 
 def fold_pose(model, rng, offset):
     """
-    A flange pose ``offset`` off a fold point (det J = 0 away from stretch and axis 1).
+    Make a flange pose ``offset`` off a fold point (det J = 0 away from stretch and axis 1).
 
     theta5 is moved until det J changes sign, and bisected to the fold; the pose is then
     moved by ``offset`` along the normal of the fold (the left null vector of J, as a twist
@@ -347,8 +347,8 @@ def test_fold_points_two_solutions_one_or_none(name, offset):
 
 
 def continuum_pose(model, wz, gamma=0.7, height=0.8):
-    """A flange on axis 1 with its axis along +-z: theta1 and theta6 turn together."""
-    a, d = model.dh.a, model.dh.d
+    """Make a flange pose on axis 1 with its axis along +-z: theta1, theta6 turn together."""
+    d = model.dh.d
     T = np.eye(4)
     T[:3, 0] = [math.cos(gamma), math.sin(gamma), 0.0]
     T[:3, 2] = [0.0, 0.0, wz]

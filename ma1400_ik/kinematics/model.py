@@ -358,13 +358,16 @@ class RobotModel:
 
     def _nearest_continuum_member(self, T, Q, best, ref):
         """
-        The exact member of a continuum nearest ``ref`` (largest single-joint move), or None.
+        Find the exact member of a continuum nearest ``ref`` (largest single-joint move).
 
         A flange axis on axis 1 (w = +-z, p on the axis) makes the solution set a continuum:
         turning joint 1 by alpha and joint 6 by -+alpha keeps the pose. ``ik_all`` samples it
         (``offset_wrist.CONTINUUM_SAMPLES`` members per branch); here each sampled member is
         moved along its circle to the point nearest ``ref``: with both joints moving at unit
         rate, that point balances their distances to ``ref``.
+
+        :return: ndarray (6,), or None when the pose is no continuum or no member beats
+            the nearest sample.
         """
         F = self._flange_pose(T)
         if not (math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12):

@@ -488,7 +488,7 @@ def _refine_dip(geom, P, lo, hi, s, e):
 
 
 def _bisect_scalar(fb, lo, hi):
-    """A root of fb in [lo, hi] (fb(lo) fb(hi) <= 0), by bisection to rounding."""
+    """Find a root of fb in [lo, hi] (fb(lo) fb(hi) <= 0) by bisection to rounding."""
     flo = fb(lo)
     while hi - lo > 4e-16 * max(1.0, abs(lo)):
         mid = 0.5 * (lo + hi)
@@ -588,7 +588,7 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
 
 
 def _reach_cos(geom, P, t6, shoulder):
-    """The elbow cosine K of one shoulder at t6 (plain Python; |K| > 1 is out of reach)."""
+    """Return the elbow cosine K of one shoulder at t6 (plain Python; |K| > 1: no reach)."""
     _, _, _, _, _, Cz, rho, _, _, _ = _frame5(geom, P, t6)
     Px = shoulder * rho - geom.a1
     Py = geom.d1 - Cz
@@ -616,7 +616,7 @@ def _branch_scalar_phi(geom, P, t6, shoulder, phi):
 
 def axis_windows(geom, pose):
     """
-    The theta6 intervals where the origin C of frame 4 passes within ``_AXIS_NEAR`` of axis 1.
+    Find the theta6 intervals where C (origin of frame 4) passes within ``_AXIS_NEAR`` of axis 1.
 
     |C(t6) - C(t6')| <= a5 |t6 - t6'|, so a grid value below ``_AXIS_NEAR`` less half a grid
     step of a5 cannot miss a pass below ``_AXIS_HANDOFF``. Each interval is a run of such
@@ -682,7 +682,7 @@ def _axis_t6(geom, pose, theta1, root, lo, hi):
 
 
 def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
-    """f along the axis search (NaN where undefined) and the theta6 it used."""
+    """Evaluate f along the axis search (NaN where undefined); also the theta6 it used."""
     t6 = _axis_t6(geom, pose, theta1, root, lo, hi)
     tv = np.where(np.isfinite(t6), t6, lo)
     terms = _branch_terms(geom, pose, tv, 1.0, elbow, theta1=theta1)
@@ -771,7 +771,7 @@ def _scan_axis(geom, pose, lo, hi):
 
 
 def _subtract_intervals(windows, holes):
-    """The parts of the intervals ``windows`` outside every hole (holes taken mod 2 pi)."""
+    """Return the parts of the intervals ``windows`` outside every hole (holes mod 2 pi)."""
     shifted = [(lo + k * 2.0 * np.pi, hi + k * 2.0 * np.pi) for lo, hi in holes
                for k in (-1, 0, 1, 2)]
     for lo, hi in shifted:
