@@ -77,6 +77,7 @@ _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
 _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
 _AXIS_ITERATIONS = 60
+_PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
 _AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
@@ -538,8 +539,10 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     Solutions of one shoulder near the reach boundary inside [t_lo, t_hi].
 
     Parametrised by the signed elbow angle psi (elbow up for psi > 0): t6 = t_b + dir
-    psi^2 / (2 kappa), with t_b the boundary and kappa = |dK/dt6| there. Both elbows form one
-    smooth function of psi, and psi is resolved far below what acos(K(t6)) allows.
+    psi^2 / (2 kappa) to first order, with t_b the boundary and kappa = |dK/dt6| there, then
+    corrected so that K(t6) = cos(psi) exactly (the configuration must be consistent to
+    rounding, not to the quadratic model). Both elbows form one smooth function of psi, and
+    psi is resolved far below what acos(K(t6)) allows.
 
     :return: list of (theta (6,), elbow sign).
     """
@@ -567,15 +570,33 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
     sv = np.linspace(-psi_max, psi_max, n)
 
+    # theta6 where the elbow angle is exactly psi: K(t6) = level cos(psi), from the
+    # quadratic guess by chord-Newton steps with the boundary's slope dK/dt6.
+    level = -1.0 if folded else 1.0
+    slope = -level * direction * kappa
+
+    def t6_of(psi):
+        tv = t_b + direction * psi * psi / (2.0 * kappa)
+        target = level * np.cos(psi)
+        for _ in range(_PSI_NEWTON):
+            tv = tv - (_branch_terms(geom, pose, tv, shoulder, 1.0)[3] - target) / slope
+        return tv
+
+    def t6_scalar(psi):
+        tv = t_b + direction * psi * psi / (2.0 * kappa)
+        target = level * math.cos(psi)
+        for _ in range(_PSI_NEWTON):
+            tv -= (_reach_cos(geom, P, tv, shoulder) - target) / slope
+        return tv
+
     def F(psi, angles=False):
         psi = np.asarray(psi, dtype=float)
-        tv = t_b + direction * psi * psi / (2.0 * kappa)
         phi = np.pi - psi if folded else psi
-        return branch_eval(geom, pose, tv, shoulder, 1.0, angles=angles, phi=phi)
+        return branch_eval(geom, pose, t6_of(psi), shoulder, 1.0, angles=angles, phi=phi)
 
     def F_scalar(psi):
-        return _branch_scalar_phi(geom, P, t_b + direction * psi * psi / (2.0 * kappa),
-                                  shoulder, math.pi - psi if folded else psi)
+        return _branch_scalar_phi(geom, P, t6_scalar(psi), shoulder,
+                                  math.pi - psi if folded else psi)
 
     Fv = F(sv)
     found = []
@@ -886,7 +907,10 @@ def _assign_and_polish(geom, pose, t):
                 if _POLISH_ABOVE < abs(fr) < 1e-5:
                     ts, fr = _bracket_refine(geom, pose, ts, sh, el)
                 if abs(fr) > _POLISH_ABOVE:
+                    # Left to the scan around it: a root that will not polish sits at a
+                    # corner or a near-double root, where a near-solution is no answer.
                     unresolved.append(ts)
+                    continue
             f, theta, K = branch_scalar(geom, P, ts, sh, el, angles=True)
             if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:
                 thetas.append(theta)
