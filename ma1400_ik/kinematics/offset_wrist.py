@@ -24,9 +24,23 @@ four branches removes every square root: ``g(t6) = prod_b F_b(t6)`` is a trigono
 polynomial of degree 10 in t6. Sampling g at 32 points and an FFT give its coefficients
 exactly (to rounding); the real roots of g are the unit-circle roots of a degree-20
 polynomial in ``z = exp(i t6)``. Each is assigned to the branch whose f_b vanishes, polished
-by safeguarded Newton steps on f_b and returned. No grid, so close pairs of roots, roots at
-the reach boundary (where the two elbow branches meet) and the wrist centre near axis 1 are
-not special cases.
+by safeguarded Newton steps on f_b and returned. Close pairs of roots are isolated by
+rigorous interval tests on g.
+
+Where that formulation is singular
+----------------------------------
+- C on or near axis 1: theta1 = atan2(C_y, C_x) turns by pi within the pass (instantly on the
+  axis), so the two shoulders swap there. Where C passes within ``_AXIS_NEAR`` of the axis
+  the search runs over theta1 instead (``_scan_axis``): the arm plane is fixed, theta6
+  follows in closed form from C lying in it, and the coplanarity condition fixes theta1.
+- The elbow at full stretch or fold (|K| = 1): f_b has a square-root corner and the elbows
+  meet. Roots there, and roots of g that polish beyond the reach, are searched with the
+  signed elbow angle as the variable (``_scan_reach_boundary``).
+- Fold points (f_b tangent to zero): a dip of |f_b| without a sign change is refined to its
+  extremum (``_refine_dip``): two roots past zero, one double root touching it, none else.
+- A continuum (flange axis on axis 1): ``CONTINUUM_SAMPLES`` members per branch, evenly
+  spaced in theta6.
+The caller verifies every row by FK and merges rows that are one (double) root.
 """
 
 import math
