@@ -80,20 +80,24 @@ CONTINUUM_SAMPLES = 24
 #: theta6 of the members of a continuum: evenly spaced, 2 pi / 24 apart (those in reach).
 _CONTINUUM_T6 = 2.0 * np.pi * np.arange(CONTINUUM_SAMPLES) / CONTINUUM_SAMPLES - np.pi
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
-_SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
+_SCAN_STEP = 1e-4        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
 _AXIS_NEAR = 1e-2
 _AXIS_HANDOFF = 1e-3
+_AXIS_SKIP = 3e-3        # m: flat stretches of g this close to the axis are not scanned
 _AXIS_MARGIN = 0.1       # rad of theta6 searched over theta1 beyond each side of a pass
 _AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
 _AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
-_AXIS_THETA1 = np.linspace(-np.pi, np.pi, 721)
+_AXIS_THETA1 = np.linspace(-np.pi, np.pi, 1441)
+_AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid is resampled
+_AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
 _AXIS_ITERATIONS = 60
 _PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
+_DIP_DEPTH = 1e-6        # a local minimum of |f_b| on a scan grid below this is refined
 _AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
 _AXIS_ELBOWS = np.array([[1.0], [-1.0], [1.0], [-1.0]])
 
@@ -440,7 +444,8 @@ def _scan_interval(geom, pose, a, b, n=256):
     # Sign changes, and local minima of |f| that nearly touch zero (tangencies).
     # Sign changes with an end out of reach are the reach boundary's (searched below).
     bi, ti = np.nonzero((fl * fr <= 0.0) & ok[:, :-1] & ok[:, 1:])
-    mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
+    mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:]))
+                        & (afm < _DIP_DEPTH))
     ts, ss, es = _bisect_all(geom, pose, t[ti], t[ti + 1], fl[bi, ti],
                              _SHOULDERS[bi, 0], _ELBOWS[bi, 0])
     P = _as_floats(pose) if mi.size else None
@@ -649,11 +654,11 @@ def _branch_scalar_phi(geom, P, t6, shoulder, phi):
     return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
 
 
-def axis_windows(geom, pose):
+def axis_windows(geom, pose, near=_AXIS_NEAR):
     """
-    Find the theta6 intervals where C (origin of frame 4) passes within ``_AXIS_NEAR`` of axis 1.
+    Find the theta6 intervals where C (origin of frame 4) passes within ``near`` of axis 1.
 
-    |C(t6) - C(t6')| <= a5 |t6 - t6'|, so a grid value below ``_AXIS_NEAR`` less half a grid
+    |C(t6) - C(t6')| <= a5 |t6 - t6'|, so a grid value below ``near`` less half a grid
     step of a5 cannot miss a pass below ``_AXIS_HANDOFF``. Each interval is a run of such
     grid points widened by one step, so its ends lie at least ``_AXIS_HANDOFF`` from the axis.
 
@@ -663,7 +668,7 @@ def axis_windows(geom, pose):
     t = _AXIS_T6
     cx = c0[0] - geom.a5 * (_AXIS_COS * u[0] - _AXIS_SIN * v[0])
     cy = c0[1] - geom.a5 * (_AXIS_COS * u[1] - _AXIS_SIN * v[1])
-    near = np.hypot(cx, cy) < _AXIS_NEAR
+    near = np.hypot(cx, cy) < near
     if not near.any():
         return []
     step = t[1] - t[0]
@@ -747,6 +752,22 @@ def _scan_axis(geom, pose, lo, hi):
     row, col = np.nonzero(fin[:, :-1] & fin[:, 1:] & (f[:, :-1] * f[:, 1:] <= 0.0))
     a, b = grid[col], grid[col + 1]
     fa, fb = f[row, col], f[row, col + 1]
+    # A local minimum of |f| without a sign change may hide a close pair (near theta5 = pi
+    # three roots can crowd within a few grid steps): resample its two cells finely.
+    af = np.where(fin, np.abs(f), np.inf)
+    dr, dc = np.nonzero((af[:, 1:-1] <= af[:, :-2]) & (af[:, 1:-1] <= af[:, 2:])
+                        & (af[:, 1:-1] < _AXIS_DIP) & (f[:, :-2] * f[:, 1:-1] > 0.0)
+                        & (f[:, 2:] * f[:, 1:-1] > 0.0))
+    if dr.size:
+        fine = grid[dc][:, None] + _AXIS_FINE[None, :]
+        ff = _axis_values(geom, pose, fine, roots[dr], elbows[dr], lo, hi)[0]
+        ffin = np.isfinite(ff)
+        k, j = np.nonzero(ffin[:, :-1] & ffin[:, 1:] & (ff[:, :-1] * ff[:, 1:] <= 0.0))
+        row = np.concatenate([row, dr[k]])
+        a = np.concatenate([a, fine[k, j]])
+        b = np.concatenate([b, fine[k, j + 1]])
+        fa = np.concatenate([fa, ff[k, j]])
+        fb = np.concatenate([fb, ff[k, j + 1]])
     # Where the plane stops cutting the circle the two roots meet (|ratio| = 1): the curve
     # goes on along the other root. Close each such end to the tangency and bracket the
     # stretch between the last grid point and it.
@@ -868,12 +889,16 @@ def solve_all(geom, T_base_flange):
     theta, branch, unresolved = _assign_and_polish(geom, pose, t)
     # Roots that would not polish (a square-root corner at the reach boundary) are searched
     # again around their position, like the stretches where g is below its noise.
-    windows = ([(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
-               + [(x - 1e-4, x + 1e-4) for x in unresolved])
+    flats = [(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
+    # Where C passes within _AXIS_SKIP of axis 1 the theta1 search below covers the flat
+    # stretches' scans. The windows of unpolished roots are always scanned: the reach
+    # boundary (full stretch or fold) is the theta6 search's to resolve.
+    if axis:
+        flats = _subtract_intervals(flats, axis_windows(geom, pose, _AXIS_SKIP))
+    windows = flats + [(x - 1e-4, x + 1e-4) for x in unresolved]
     if len(windows) > 1:
         windows = [tuple(iv) for iv in _merge_intervals(np.array(windows), gap=0.0)]
-    # Where C passes near axis 1 the theta1 search below covers the scan's work.
-    for a, b in _subtract_intervals(windows, axis):
+    for a, b in windows:
         th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
         theta = np.concatenate([theta, th])
         branch = np.concatenate([branch, br])
