@@ -779,10 +779,26 @@ def _scan_axis(geom, pose, lo, hi):
         tangent = np.abs(ratio_out) > 1.0
         tr, inside, outside = tr[tangent], inside[tangent], outside[tangent]
         f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
+        # Illinois on |ratio| - 1 (smooth there), keeping the end where the plane cuts.
+        h_in = np.abs(_axis_ratio(geom, pose, inside)[0]) - 1.0
+        h_out = np.abs(ratio_out[tangent]) - 1.0
+        side = np.zeros(inside.shape)
         for _ in range(_AXIS_ITERATIONS):
-            mid = 0.5 * (inside + outside)
-            cut = np.abs(_axis_ratio(geom, pose, mid)[0]) <= 1.0
-            inside, outside = np.where(cut, mid, inside), np.where(cut, outside, mid)
+            denom = h_out - h_in
+            x = np.where(denom != 0.0, (inside * h_out - outside * h_in)
+                         / np.where(denom != 0.0, denom, 1.0), 0.5 * (inside + outside))
+            between = (x - inside) * (x - outside) < 0.0
+            x = np.where(between, x, 0.5 * (inside + outside))
+            hx = np.abs(_axis_ratio(geom, pose, x)[0]) - 1.0
+            cut = hx <= 0.0
+            inside, h_in = np.where(cut, x, inside), np.where(cut, hx, h_in)
+            outside, h_out = np.where(cut, outside, x), np.where(cut, h_out, hx)
+            h_out = np.where(cut & (side > 0), 0.5 * h_out, h_out)
+            h_in = np.where(~cut & (side < 0), 0.5 * h_in, h_in)
+            side = np.where(cut, 1.0, -1.0)
+            if np.all((h_in >= -1e-15)
+                      | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
+                break
         f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
         ends = np.isfinite(f_end) & (f_in * np.nan_to_num(f_end) <= 0.0)
         if np.any(ends):
