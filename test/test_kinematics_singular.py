@@ -426,3 +426,31 @@ def test_ik_path_does_not_retry_a_block_at_every_unreachable_pose():
         if r.success:
             np.testing.assert_allclose(Q[i], r.q, atol=1e-12)
             prev = r.q
+
+
+def stretch_on_axis(model, rng, offset, phi):
+    """DH angles with elbow angle ``phi`` and C ``offset`` (m) from axis 1 at once."""
+    a = model.dh.a
+    L, beta = _forearm(model)
+    t = rng.uniform(-math.pi, math.pi, 6)
+    # a1 + a2 cos t2 + L cos(t2 + phi) = offset, as A cos t2 + B sin t2 = offset - a1.
+    A, B = a[1] + L * math.cos(phi), -L * math.sin(phi)
+    t[1] = math.atan2(B, A) + rng.choice([-1.0, 1.0]) * math.acos((offset - a[0])
+                                                                  / math.hypot(A, B))
+    t[2] = phi - beta
+    return t
+
+
+@pytest.mark.xfail(strict=True, reason='full stretch with C within 1e-3 m of axis 1 at once '
+                   '(codimension 2): the theta1 search has no elbow-angle search at the '
+                   'reach boundary, and the theta6 search leaves that region to it')
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_stretch_and_axis_at_once(name):
+    model = geometry(name)
+    rng = np.random.default_rng(4)
+    bad = []
+    for offset, phi in ((1e-9, 1e-9), (1e-5, 0.0), (1e-5, 1e-9), (1e-3, 1e-9)):
+        theta = stretch_on_axis(model, rng, offset, phi)
+        assert centre_distance(model, theta) == pytest.approx(offset, abs=1e-14)
+        bad += judge(model, theta)
+    assert bad == []
