@@ -28,6 +28,11 @@ TWO_PI = 2.0 * math.pi
 DEFAULT_TOLERANCE = PARAMETERS['solver.tolerance'].default
 #: Two solutions closer than this (rad, every joint) are the same solution.
 DUPLICATE_TOLERANCE = 1e-7
+#: Rows up to this far apart (rad) are also one solution when the midpoint between them
+#: solves the pose as well as they do, to within MERGE_NOISE (m + rad): see
+#: _verified_solutions. This ties the deduplication to the conditioning at the root.
+MERGE_RADIUS = 1e-4
+MERGE_NOISE = 1e-14
 #: Limits are widened by this much (rad) so a solution exactly on a limit is kept.
 LIMIT_SLACK = 1e-9
 #: The warm-start fast path is used only within this distance (rad) of the seed.
@@ -256,10 +261,15 @@ class RobotModel:
             return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
                                     'is within the joint limits.' % Q.shape[0])
         best = Qw[int(np.argmin(np.max(np.abs(Qw - ref), axis=-1)))]
+        message = 'Solved by enumerating all %d solutions.' % Q.shape[0]
+        member = self._nearest_continuum_member(T, Q, best, ref)
+        if member is not None:
+            best = member
+            message = ('The solutions form a continuum (theta1 and theta6 turn together about '
+                       'axis 1); this is its member nearest the seed.')
         T_best = self.fk(best)
         pe, oe = pose_errors(T_best, T)
-        result = IKResult(True, best, 'success', 0, float(pe), float(oe),
-                          'Solved by enumerating all %d solutions.' % Q.shape[0],
+        result = IKResult(True, best, 'success', 0, float(pe), float(oe), message,
                           self.branch_of(best))
         return self._check_step(result, ref if seed_q is not None else None, max_step)
 
@@ -286,10 +296,14 @@ class RobotModel:
         n = 0 if _not_finite(prev) else Ts.shape[0]
         rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
         i, block, rate = 0, _BLOCK_MIN, 0.0
+        # After a block that solved nothing, blocks wait until the warm path certifies a
+        # pose again (the path is smooth again): a run of unreachable poses is not retried
+        # as a block at every pose.
+        blocks_on = True
         while i < n:
             # Many poses at once where the path is smooth (see _path_block); the answers are
             # those of the pose-by-pose chain below, which takes over wherever a block stops.
-            if not self.geometry.spherical and rigid[i]:
+            if blocks_on and not self.geometry.spherical and rigid[i]:
                 m = min(block, n - i)
                 m = int(np.argmin(rigid[i:i + m])) if not rigid[i:i + m].all() else m
                 Qb, tb, t_start = self._path_block(Ts[i:i + m], prev, rate, max_step)
@@ -301,6 +315,7 @@ class RobotModel:
                     block = min(2 * block, _BLOCK_MAX) if k == m else _BLOCK_MIN
                     continue
                 block = _BLOCK_MIN
+                blocks_on = False
             # ik()'s certified warm path without its per-call argument checks; anything
             # else (an invalid pose, an uncertified answer) goes through ik() itself.
             r = None
@@ -308,6 +323,7 @@ class RobotModel:
                 local, certified = self._ik_local(Ts[i], prev)
                 if certified:
                     r = self._check_step(local, prev, max_step)
+                    blocks_on = True
             if r is None:
                 r = self.ik(Ts[i], prev, max_step=max_step)
             if r.success:
@@ -366,10 +382,58 @@ class RobotModel:
         # Keep the most accurate of each group of duplicates.
         order = np.argsort(pe + oe, kind='stable')
         Q, branches, pe, oe = Q[order], branches[order], pe[order], oe[order]
-        near = np.max(np.abs(_wrap(Q[:, None, :] - Q[None, :, :])), axis=-1) <= DUPLICATE_TOLERANCE
-        duplicate = np.any(np.tril(near, -1), axis=1)
+        dist = np.max(np.abs(_wrap(Q[:, None, :] - Q[None, :, :])), axis=-1)
+        near = np.tril(dist <= DUPLICATE_TOLERANCE, -1)
+        # Rows a little further apart are one solution when the straight path between them
+        # is a solution too, to rounding: the midpoint's FK residual is no worse than theirs
+        # (a double or near-double root, where the pose pins the joints only loosely). Two
+        # distinct roots always have a residual bump between them.
+        i, j = np.nonzero(np.tril((dist > DUPLICATE_TOLERANCE) & (dist <= MERGE_RADIUS), -1))
+        if i.size:
+            mid = Q[j] + 0.5 * _wrap(Q[i] - Q[j])
+            pm, om = pose_errors(self.fk(mid), T)
+            res = pe + oe
+            same = pm + om <= 2.0 * np.maximum(res[i], res[j]) + MERGE_NOISE
+            near[i[same], j[same]] = True
+        duplicate = np.zeros(Q.shape[0], dtype=bool)
+        for a in range(Q.shape[0]):      # most accurate first: a row goes if a kept one is near
+            duplicate[a] = bool(np.any(near[a, :a] & ~duplicate[:a]))
         keep = np.flatnonzero(~duplicate)
         return Q[keep], branches[keep], pe[keep], oe[keep]
+
+    def _nearest_continuum_member(self, T, Q, best, ref):
+        """
+        Find the exact member of a continuum nearest ``ref`` (largest single-joint move).
+
+        A flange axis on axis 1 (w = +-z, p on the axis) makes the solution set a continuum:
+        turning joint 1 by alpha and joint 6 by -+alpha keeps the pose. ``ik_all`` samples it
+        (``offset_wrist.CONTINUUM_SAMPLES`` members per branch); here each sampled member is
+        moved along its circle to the point nearest ``ref``: with both joints moving at unit
+        rate, that point balances their distances to ``ref``.
+
+        :return: ndarray (6,), or None when the pose is no continuum or no member beats
+            the nearest sample.
+        """
+        F = self._flange_pose(T)
+        if not (math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12):
+            return None
+        sampled = float(np.max(np.abs(best - ref)))
+        found, found_dist = None, sampled
+        for q in Q:
+            q = q - TWO_PI * np.round((q - ref) / TWO_PI)        # the winding nearest ref
+            for turn in (1.0, -1.0):
+                dq = np.zeros(6)
+                dq[0], dq[5] = 1.0, turn
+                alpha = -((q[0] - ref[0]) + turn * (q[5] - ref[5])) / 2.0
+                cand = q + alpha * dq
+                cand -= TWO_PI * np.round((cand - ref) / TWO_PI)
+                dist = float(np.max(np.abs(cand - ref)))
+                if not dist < found_dist or not self.within_limits(cand):
+                    continue
+                pe, oe = pose_errors(self.fk(cand), T)
+                if pe <= self.tolerance and oe <= self.tolerance:
+                    found, found_dist = cand, dist
+        return found
 
     def _windings_within_limits(self, Q):
         """Every 2 pi representative of each row of Q that lies within the limits."""

@@ -24,9 +24,23 @@ four branches removes every square root: ``g(t6) = prod_b F_b(t6)`` is a trigono
 polynomial of degree 10 in t6. Sampling g at 32 points and an FFT give its coefficients
 exactly (to rounding); the real roots of g are the unit-circle roots of a degree-20
 polynomial in ``z = exp(i t6)``. Each is assigned to the branch whose f_b vanishes, polished
-by safeguarded Newton steps on f_b and returned. No grid, so close pairs of roots, roots at
-the reach boundary (where the two elbow branches meet) and the wrist centre near axis 1 are
-not special cases.
+by safeguarded Newton steps on f_b and returned. Close pairs of roots are isolated by
+rigorous interval tests on g.
+
+Where that formulation is singular
+----------------------------------
+- C on or near axis 1: theta1 = atan2(C_y, C_x) turns by pi within the pass (instantly on the
+  axis), so the two shoulders swap there. Where C passes within ``_AXIS_NEAR`` of the axis
+  the search runs over theta1 instead (``_scan_axis``): the arm plane is fixed, theta6
+  follows in closed form from C lying in it, and the coplanarity condition fixes theta1.
+- The elbow at full stretch or fold (|K| = 1): f_b has a square-root corner and the elbows
+  meet. Roots there, and roots of g that polish beyond the reach, are searched with the
+  signed elbow angle as the variable (``_scan_reach_boundary``).
+- Fold points (f_b tangent to zero): a dip of |f_b| without a sign change is refined to its
+  extremum (``_refine_dip``): two roots past zero, one double root touching it, none else.
+- A continuum (flange axis on axis 1): ``CONTINUUM_SAMPLES`` members per branch, evenly
+  spaced in theta6.
+The caller verifies every row by FK and merges rows that are one (double) root.
 """
 
 import math
@@ -61,10 +75,31 @@ _SUB_WIDTHS = 2.0 * np.pi / _GRID / _SUBDIVIDE ** np.arange(1, _LEVELS)
 _SUB_ANGLES = [np.multiply.outer(np.arange(_SUBDIVIDE + 1) * w, _K) for w in _SUB_WIDTHS]
 _SUB_COS = [np.cos(a).T for a in _SUB_ANGLES]
 _SUB_SIN = [np.sin(a).T for a in _SUB_ANGLES]
-_CONTINUUM_SAMPLES = 24  # members returned for a continuum of solutions
+#: Members returned per branch for a continuum of solutions (see _scan_interval).
+CONTINUUM_SAMPLES = 24
+#: theta6 of the members of a continuum: evenly spaced, 2 pi / 24 apart (those in reach).
+_CONTINUUM_T6 = 2.0 * np.pi * np.arange(CONTINUUM_SAMPLES) / CONTINUUM_SAMPLES - np.pi
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
-_SCAN_STEP = 2e-5        # grid step of the branch scan (rad)
+_SCAN_STEP = 1e-4        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
+# The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
+# are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
+_AXIS_NEAR = 1e-2
+_AXIS_HANDOFF = 1e-3
+_AXIS_SKIP = 3e-3        # m: flat stretches of g this close to the axis are not scanned
+_AXIS_MARGIN = 0.1       # rad of theta6 searched over theta1 beyond each side of a pass
+_AXIS_T6 = 2.0 * np.pi * np.arange(1024) / 1024 - np.pi
+_AXIS_COS, _AXIS_SIN = np.cos(_AXIS_T6), np.sin(_AXIS_T6)
+_AXIS_THETA1 = np.linspace(-np.pi, np.pi, 1441)
+_AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid is resampled
+_AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
+_AXIS_ITERATIONS = 60
+_PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+_TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
+_DIP_DEPTH = 1e-6        # a local minimum of |f_b| on a scan grid below this is refined
+_AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
+_AXIS_ELBOWS = np.array([[1.0], [-1.0], [1.0], [-1.0]])
 
 
 class Geometry:
@@ -104,7 +139,7 @@ def pose_vectors(T_base_flange, geom):
 # Vectorised branch evaluation (numpy); used for enumeration and batches.
 # --------------------------------------------------------------------------------------------
 
-def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None):
+def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None, theta1=None):
     """
     Shared intermediate quantities of branch (shoulder, elbow) at ``t6``.
 
@@ -113,13 +148,19 @@ def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None):
     is clipped to 0 and the caller's ``reachable`` flag says so. With ``phi`` (signed elbow
     angle, theta3 + beta) the elbow is set from it instead of from K(t6): near full stretch
     acos(K) cannot resolve small elbow angles, and there C barely depends on phi.
+    With ``theta1`` the arm plane is given instead of taken from C (``shoulder`` is then
+    ignored): ``r`` is the signed radial coordinate of C in that plane, which is how the
+    solutions with C on or near axis 1 are resolved.
     """
     u, v, w, c0 = pose
     ct, st = np.cos(t6), np.sin(t6)
     x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
     C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
     rho = np.hypot(C[0], C[1])
-    r = shoulder * rho
+    if theta1 is None:
+        r = shoulder * rho
+    else:
+        r = np.cos(theta1) * C[0] + np.sin(theta1) * C[1]
     Px = r - geom.a1
     Py = geom.d1 - C[2]
     P2 = Px * Px + Py * Py
@@ -173,22 +214,27 @@ def branch_product(geom, pose, t6):
     return pair[0] * pair[1]
 
 
-def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None):
+def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None, theta1=None):
     """
     ``f_b(t6)`` and the DH angles of branch (shoulder, elbow).
 
     :param t6: ndarray, shape S (rad); ``shoulder``, ``elbow``: +-1, broadcast to S.
     :param phi: optional signed elbow angle (rad), replacing acos(K) (see _branch_terms).
+    :param theta1: optional arm-plane angle (rad), replacing atan2(C_y, C_x); it broadcasts
+        with t6 (see _branch_terms).
     :return: (f, theta, reachable): shapes S, S + (6,), S. ``theta`` is exact for the
         pose when f = 0 and ``reachable``. Without ``angles``, only f.
     """
     t6 = np.asarray(t6, dtype=float)
     C, rho, r, K, sigma, P2, c23n, s23n, x5, z4 = _branch_terms(
-        geom, pose, t6, shoulder, elbow, phi)
-    safe = rho > 1e-300
-    inv_rho = shoulder / np.where(safe, rho, 1.0)
-    c1 = np.where(safe, C[0] * inv_rho, 1.0)
-    s1 = np.where(safe, C[1] * inv_rho, 0.0)
+        geom, pose, t6, shoulder, elbow, phi, theta1)
+    if theta1 is None:
+        safe = rho > 1e-300
+        inv_rho = shoulder / np.where(safe, rho, 1.0)
+        c1 = np.where(safe, C[0] * inv_rho, 1.0)
+        s1 = np.where(safe, C[1] * inv_rho, 0.0)
+    else:
+        c1, s1 = np.cos(theta1) + 0.0 * t6, np.sin(theta1) + 0.0 * t6
     c23 = c23n / P2
     s23 = s23n / P2
     f = -c23 * z4[2] - s23 * (c1 * z4[0] + s1 * z4[1])
@@ -379,26 +425,36 @@ def _scan_interval(geom, pose, a, b, n=256):
     thetas, branches = [], []
     # A branch with f_b = 0 all along is a continuum of solutions (the pose is symmetric
     # about axis 1): return evenly spaced members instead of bisecting every grid cell.
+    # A branch that is tiny over a short window is not a continuum (a flat near-double
+    # root is): f_b is analytic, so it must vanish all around the circle as well.
     flat_rows = np.all(np.abs(f) < 1e-12, axis=1)
     for row in np.flatnonzero(flat_rows):
-        pick = np.flatnonzero(ok[row])[::max(1, n // _CONTINUUM_SAMPLES)]
-        thetas.extend(theta_grid[row, pick])
-        branches.extend([[_SHOULDERS[row, 0], _ELBOWS[row, 0]]] * pick.size)
+        s, e = _SHOULDERS[row, 0], _ELBOWS[row, 0]
+        fc, th_c, ok_c = branch_eval(geom, pose, _CONTINUUM_T6, s, e)
+        if not (np.count_nonzero(ok_c) >= 4 and np.all(np.abs(fc[ok_c]) < 1e-12)):
+            flat_rows[row] = False
+            continue
+        thetas.extend(th_c[ok_c])
+        branches.extend([[s, e]] * int(np.count_nonzero(ok_c)))
     f = np.where(flat_rows[:, None], 1.0, f)
     # Outside the reach f_b is continued with the elbow root clipped to 0; roots there are
     # dropped later by the reachability check.
     fl, fr = f[:, :-1], f[:, 1:]
     afm = np.abs(f[:, 1:-1])
     # Sign changes, and local minima of |f| that nearly touch zero (tangencies).
-    bi, ti = np.nonzero(fl * fr <= 0.0)
-    mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:])) & (afm < 1e-8))
+    # Sign changes with an end out of reach are the reach boundary's (searched below).
+    bi, ti = np.nonzero((fl * fr <= 0.0) & ok[:, :-1] & ok[:, 1:])
+    mi, mt = np.nonzero((afm <= np.abs(f[:, :-2])) & (afm <= np.abs(f[:, 2:]))
+                        & (afm < _DIP_DEPTH))
     ts, ss, es = _bisect_all(geom, pose, t[ti], t[ti + 1], fl[bi, ti],
                              _SHOULDERS[bi, 0], _ELBOWS[bi, 0])
+    P = _as_floats(pose) if mi.size else None
     for bb, tt in zip(mi, mt + 1):
         s, e = _SHOULDERS[bb, 0], _ELBOWS[bb, 0]
-        ts = np.append(ts, _bracket_refine(geom, pose, float(t[tt]), s, e)[0])
-        ss = np.append(ss, s)
-        es = np.append(es, e)
+        for root in _refine_dip(geom, P, float(t[tt - 1]), float(t[tt + 1]), s, e):
+            ts = np.append(ts, root)
+            ss = np.append(ss, s)
+            es = np.append(es, e)
     if ts.size:
         fs, th, okr = branch_eval(geom, pose, ts, ss, es)
         keep = okr & (np.abs(fs) < 1e-9)
@@ -414,6 +470,56 @@ def _scan_interval(geom, pose, a, b, n=256):
                 thetas.append(theta)
                 branches.append([_SHOULDERS[row, 0], e])
     return np.array(thetas).reshape(-1, 6), np.array(branches).reshape(-1, 2)
+
+
+def _refine_dip(geom, P, lo, hi, s, e):
+    """
+    Roots of f_b in [lo, hi] around a local minimum of |f_b| without a sign change.
+
+    The extremum of f_b is found by golden-section search: past zero, the two crossings are
+    bisected (a close pair near a fold); touching zero to rounding (``_TOUCH``), it is one
+    double root; otherwise there is none (a near-miss is not a solution, however small).
+
+    :return: list of t6 (rad).
+    """
+    def fb(x):
+        return branch_scalar(geom, P, x, s, e)
+
+    sign = 1.0 if fb(0.5 * (lo + hi)) >= 0.0 else -1.0
+    a, b = lo, hi
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = sign * fb(c), sign * fb(d)
+    while b - a > 1e-15 * max(1.0, abs(a)):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = sign * fb(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = sign * fb(d)
+    xm = 0.5 * (a + b)
+    fm = fb(xm)
+    if sign * fm < 0.0:
+        return [_bisect_scalar(fb, lo, xm), _bisect_scalar(fb, xm, hi)]
+    if abs(fm) <= _TOUCH:
+        return [xm]
+    return []
+
+
+def _bisect_scalar(fb, lo, hi):
+    """Find a root of fb in [lo, hi] (fb(lo) fb(hi) <= 0) by bisection to rounding."""
+    flo = fb(lo)
+    while hi - lo > 4e-16 * max(1.0, abs(lo)):
+        mid = 0.5 * (lo + hi)
+        fm = fb(mid)
+        if fm == 0.0:
+            return mid
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
@@ -452,14 +558,18 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     Solutions of one shoulder near the reach boundary inside [t_lo, t_hi].
 
     Parametrised by the signed elbow angle psi (elbow up for psi > 0): t6 = t_b + dir
-    psi^2 / (2 kappa), with t_b the boundary and kappa = |dK/dt6| there. Both elbows form one
-    smooth function of psi, and psi is resolved far below what acos(K(t6)) allows.
+    psi^2 / (2 kappa) to first order, with t_b the boundary and kappa = |dK/dt6| there, then
+    corrected so that K(t6) = cos(psi) exactly (the configuration must be consistent to
+    rounding, not to the quadratic model). Both elbows form one smooth function of psi, and
+    psi is resolved far below what acos(K(t6)) allows.
 
     :return: list of (theta (6,), elbow sign).
     """
+    P = _as_floats(pose)
+
     def reach_k(x):
-        _, th, ok = branch_eval(geom, pose, np.array(x), shoulder, 1.0)
-        return bool(ok), math.cos(float(th[2]) + geom.beta)
+        K = _reach_cos(geom, P, x, shoulder)
+        return abs(K) <= 1.0 + 1e-12, min(max(K, -1.0), 1.0)
 
     inside, outside = (t_lo, t_hi) if inside_low else (t_hi, t_lo)
     for _ in range(60):
@@ -479,28 +589,283 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
     sv = np.linspace(-psi_max, psi_max, n)
 
+    # theta6 where the elbow angle is exactly psi: K(t6) = level cos(psi), from the
+    # quadratic guess by chord-Newton steps with the boundary's slope dK/dt6.
+    level = -1.0 if folded else 1.0
+    slope = -level * direction * kappa
+
+    def t6_of(psi):
+        tv = t_b + direction * psi * psi / (2.0 * kappa)
+        target = level * np.cos(psi)
+        for _ in range(_PSI_NEWTON):
+            tv = tv - (_branch_terms(geom, pose, tv, shoulder, 1.0)[3] - target) / slope
+        return tv
+
+    def t6_scalar(psi):
+        tv = t_b + direction * psi * psi / (2.0 * kappa)
+        target = level * math.cos(psi)
+        for _ in range(_PSI_NEWTON):
+            tv -= (_reach_cos(geom, P, tv, shoulder) - target) / slope
+        return tv
+
     def F(psi, angles=False):
         psi = np.asarray(psi, dtype=float)
-        tv = t_b + direction * psi * psi / (2.0 * kappa)
         phi = np.pi - psi if folded else psi
-        return branch_eval(geom, pose, tv, shoulder, 1.0, angles=angles, phi=phi)
+        return branch_eval(geom, pose, t6_of(psi), shoulder, 1.0, angles=angles, phi=phi)
+
+    def F_scalar(psi):
+        return _branch_scalar_phi(geom, P, t6_scalar(psi), shoulder,
+                                  math.pi - psi if folded else psi)
 
     Fv = F(sv)
     found = []
     for i in np.flatnonzero(Fv[:-1] * Fv[1:] <= 0.0):
-        lo, hi, flo = sv[i], sv[i + 1], Fv[i]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            fm = float(F(mid))
-            if fm * flo > 0.0:
-                lo, flo = mid, fm
-            else:
-                hi = mid
-        psi = 0.5 * (lo + hi)
+        psi = _bisect_scalar(F_scalar, float(sv[i]), float(sv[i + 1]))
         theta = F(psi, angles=True)[1]
         elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
         found.append((theta, elbow))
     return found
+
+
+def _reach_cos(geom, P, t6, shoulder):
+    """Return the elbow cosine K of one shoulder at t6 (plain Python; |K| > 1: no reach)."""
+    _, _, _, _, _, Cz, rho, _, _, _ = _frame5(geom, P, t6)
+    Px = shoulder * rho - geom.a1
+    Py = geom.d1 - Cz
+    return (Px * Px + Py * Py - geom.k_sub) / geom.k_div
+
+
+def _branch_scalar_phi(geom, P, t6, shoulder, phi):
+    """f_b at t6 with the elbow set by its signed angle phi: branch_eval's phi, in Python."""
+    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - geom.a1
+    Py = geom.d1 - Cz
+    K = math.cos(phi)
+    X = geom.a2 * K + geom.L
+    Y = geom.a2 * math.sin(phi)
+    norm = math.sqrt((Px * Px + Py * Py) * (geom.k_sub + geom.k_div * K))
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / norm
+    s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / norm
+    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+
+
+def axis_windows(geom, pose, near=_AXIS_NEAR):
+    """
+    Find the theta6 intervals where C (origin of frame 4) passes within ``near`` of axis 1.
+
+    |C(t6) - C(t6')| <= a5 |t6 - t6'|, so a grid value below ``near`` less half a grid
+    step of a5 cannot miss a pass below ``_AXIS_HANDOFF``. Each interval is a run of such
+    grid points widened by one step, so its ends lie at least ``_AXIS_HANDOFF`` from the axis.
+
+    :return: list of (lo, hi) (rad), lo < hi, possibly outside [-pi, pi).
+    """
+    u, v, w, c0 = pose
+    t = _AXIS_T6
+    cx = c0[0] - geom.a5 * (_AXIS_COS * u[0] - _AXIS_SIN * v[0])
+    cy = c0[1] - geom.a5 * (_AXIS_COS * u[1] - _AXIS_SIN * v[1])
+    near = np.hypot(cx, cy) < near
+    if not near.any():
+        return []
+    step = t[1] - t[0]
+    if near.all():
+        return [(-np.pi, np.pi)]
+    # Runs of True on the circle: start each run after a False.
+    first = int(np.argmin(near))            # a False: rotate so the circle starts there
+    idx = (np.arange(near.size) + first) % near.size
+    runs, start = [], None
+    for k, i in enumerate(idx.tolist()):
+        if near[i] and start is None:
+            start = k
+        elif not near[i] and start is not None:
+            runs.append((start, k - 1))
+            start = None
+    if start is not None:
+        runs.append((start, near.size - 1))
+    return [(t[first] + (a - 1) * step, t[first] + (b + 1) * step) for a, b in runs]
+
+
+def _axis_ratio(geom, pose, theta1):
+    """
+    ``D / (a5 hypot(A, B))`` and ``atan2(B, A)`` of the arm-plane condition at theta1.
+
+    |ratio| > 1: the plane misses the circle of C; |ratio| = 1: it touches it, and the two
+    closed-form roots meet.
+    """
+    u, v, w, c0 = pose
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    A = c1 * u[1] - s1 * u[0]
+    B = c1 * v[1] - s1 * v[0]
+    D = c1 * c0[1] - s1 * c0[0]
+    R = geom.a5 * np.hypot(A, B)
+    ratio = np.where(R > 0.0, D / np.where(R > 0.0, R, 1.0), np.inf)
+    return ratio, np.arctan2(B, A)
+
+
+def _axis_t6(geom, pose, theta1, root, lo, hi):
+    """
+    theta6 putting C in the arm plane at theta1: ``a5 (A cos t6 - B sin t6) = D``.
+
+    :param root: +-1, which of the two closed-form roots. :return: t6 (NaN outside [lo, hi]
+        or where the plane misses the circle of C).
+    """
+    ratio, phase = _axis_ratio(geom, pose, theta1)
+    ratio = np.where(np.abs(ratio) <= 1.0, ratio, np.nan)
+    t6 = root * np.arccos(ratio) - phase
+    centre = 0.5 * (lo + hi)
+    t6 = centre + (np.pi - np.mod(np.pi - (t6 - centre), 2.0 * np.pi))
+    return np.where((t6 >= lo) & (t6 <= hi), t6, np.nan)
+
+
+def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
+    """Evaluate f along the axis search (NaN where undefined); also the theta6 it used."""
+    t6 = _axis_t6(geom, pose, theta1, root, lo, hi)
+    tv = np.where(np.isfinite(t6), t6, lo)
+    terms = _branch_terms(geom, pose, tv, 1.0, elbow, theta1=theta1)
+    K, P2, c23n, s23n, z4 = terms[3], terms[5], terms[6], terms[7], terms[9]
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    f = -(c23n * z4[2] + s23n * (c1 * z4[0] + s1 * z4[1])) / P2
+    return np.where(np.isfinite(t6) & (np.abs(K) <= 1.0 + 1e-12), f, np.nan), t6
+
+
+def _scan_axis(geom, pose, lo, hi):
+    """
+    Solutions whose C lies within ``_AXIS_NEAR`` of axis 1, for theta6 in [lo, hi].
+
+    There theta1 = atan2(C_y, C_x) turns fast (by pi within the pass, instantly on the axis),
+    so the search runs over theta1 instead: the arm plane is fixed, theta6 follows in closed
+    form from C lying in it (two roots), and C's signed radial coordinate picks the
+    shoulder. On the axis itself every theta1 places C, and the coplanarity condition alone
+    fixes theta1, as it should. Sign changes on a theta1 grid are closed by the Illinois
+    method, all at once.
+
+    :return: (theta, branch): shapes (k, 6) and (k, 2), unverified.
+    """
+    grid = _AXIS_THETA1
+    roots, elbows = _AXIS_ROOTS, _AXIS_ELBOWS
+    f, _ = _axis_values(geom, pose, grid[None, :], roots, elbows, lo, hi)
+    fin = np.isfinite(f)
+    row, col = np.nonzero(fin[:, :-1] & fin[:, 1:] & (f[:, :-1] * f[:, 1:] <= 0.0))
+    a, b = grid[col], grid[col + 1]
+    fa, fb = f[row, col], f[row, col + 1]
+    # A local minimum of |f| without a sign change may hide a close pair (near theta5 = pi
+    # three roots can crowd within a few grid steps): resample its two cells finely.
+    af = np.where(fin, np.abs(f), np.inf)
+    dr, dc = np.nonzero((af[:, 1:-1] <= af[:, :-2]) & (af[:, 1:-1] <= af[:, 2:])
+                        & (af[:, 1:-1] < _AXIS_DIP) & (f[:, :-2] * f[:, 1:-1] > 0.0)
+                        & (f[:, 2:] * f[:, 1:-1] > 0.0))
+    if dr.size:
+        fine = grid[dc][:, None] + _AXIS_FINE[None, :]
+        ff = _axis_values(geom, pose, fine, roots[dr], elbows[dr], lo, hi)[0]
+        ffin = np.isfinite(ff)
+        k, j = np.nonzero(ffin[:, :-1] & ffin[:, 1:] & (ff[:, :-1] * ff[:, 1:] <= 0.0))
+        row = np.concatenate([row, dr[k]])
+        a = np.concatenate([a, fine[k, j]])
+        b = np.concatenate([b, fine[k, j + 1]])
+        fa = np.concatenate([fa, ff[k, j]])
+        fb = np.concatenate([fb, ff[k, j + 1]])
+    # Where the plane stops cutting the circle the two roots meet (|ratio| = 1): the curve
+    # goes on along the other root. Close each such end to the tangency and bracket the
+    # stretch between the last grid point and it.
+    tr, tc = np.nonzero(fin[:, :-1] != fin[:, 1:])
+    if tr.size:
+        inside = np.where(fin[tr, tc], grid[tc], grid[tc + 1])
+        outside = np.where(fin[tr, tc], grid[tc + 1], grid[tc])
+        ratio_out = _axis_ratio(geom, pose, outside)[0]
+        tangent = np.abs(ratio_out) > 1.0
+        tr, inside, outside = tr[tangent], inside[tangent], outside[tangent]
+        f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
+        # Illinois on |ratio| - 1 (smooth there), keeping the end where the plane cuts.
+        h_in = np.abs(_axis_ratio(geom, pose, inside)[0]) - 1.0
+        h_out = np.abs(ratio_out[tangent]) - 1.0
+        side = np.zeros(inside.shape)
+        for _ in range(_AXIS_ITERATIONS):
+            denom = h_out - h_in
+            x = np.where(denom != 0.0, (inside * h_out - outside * h_in)
+                         / np.where(denom != 0.0, denom, 1.0), 0.5 * (inside + outside))
+            between = (x - inside) * (x - outside) < 0.0
+            x = np.where(between, x, 0.5 * (inside + outside))
+            hx = np.abs(_axis_ratio(geom, pose, x)[0]) - 1.0
+            cut = hx <= 0.0
+            inside, h_in = np.where(cut, x, inside), np.where(cut, hx, h_in)
+            outside, h_out = np.where(cut, outside, x), np.where(cut, h_out, hx)
+            h_out = np.where(cut & (side > 0), 0.5 * h_out, h_out)
+            h_in = np.where(~cut & (side < 0), 0.5 * h_in, h_in)
+            side = np.where(cut, 1.0, -1.0)
+            if np.all((h_in >= -1e-15)
+                      | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
+                break
+        f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
+        ends = np.isfinite(f_end) & (f_in * np.nan_to_num(f_end) <= 0.0)
+        if np.any(ends):
+            start = np.where(fin[tr, tc[tangent]], grid[tc[tangent]],
+                             grid[tc[tangent] + 1])[ends]
+            end = inside[ends]
+            row = np.concatenate([row, tr[ends]])
+            a = np.concatenate([a, np.minimum(start, end)])
+            b = np.concatenate([b, np.maximum(start, end)])
+            fs, fe = f_in[ends], f_end[ends]
+            fa = np.concatenate([fa, np.where(start <= end, fs, fe)])
+            fb = np.concatenate([fb, np.where(start <= end, fe, fs)])
+    if row.size == 0:
+        return np.zeros((0, 6)), np.zeros((0, 2))
+    root, elbow = roots[row, 0], elbows[row, 0]
+    side = np.zeros(a.shape)
+    x = a
+    for _ in range(_AXIS_ITERATIONS):
+        denom = fb - fa
+        x = np.where(denom != 0.0, (a * fb - b * fa) / np.where(denom != 0.0, denom, 1.0),
+                     0.5 * (a + b))
+        x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
+        fx = _axis_values(geom, pose, x, root, elbow, lo, hi)[0]
+        fx = np.where(np.isfinite(fx), fx, 0.0)
+        same = fx * fa > 0.0
+        a, fa = np.where(same, x, a), np.where(same, fx, fa)
+        b, fb = np.where(same, b, x), np.where(same, fb, fx)
+        fb = np.where(same & (side > 0), 0.5 * fb, fb)
+        fa = np.where(~same & (side < 0), 0.5 * fa, fa)
+        side = np.where(same, 1.0, -1.0)
+        if np.all((np.abs(fx) <= _F_TOL) | (b - a <= 4e-16 * np.maximum(1.0, np.abs(a)))):
+            break
+    f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
+    good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+    if not good.any():
+        return np.zeros((0, 6)), np.zeros((0, 2))
+    x, t6, elbow = x[good], t6[good], elbow[good]
+    _, theta, _ = branch_eval(geom, pose, t6, 1.0, elbow, theta1=x)
+    r = _branch_terms(geom, pose, t6, 1.0, elbow, theta1=x)[2]
+    branch = np.stack([np.where(r >= 0.0, 1.0, -1.0), elbow], axis=-1)
+    return theta, branch
+
+
+def _subtract_intervals(windows, holes):
+    """Return the parts of the intervals ``windows`` outside every hole (holes mod 2 pi)."""
+    shifted = [(lo + k * 2.0 * np.pi, hi + k * 2.0 * np.pi) for lo, hi in holes
+               for k in (-1, 0, 1, 2)]
+    for lo, hi in shifted:
+        out = []
+        for a, b in windows:
+            if b <= lo or a >= hi:
+                out.append((a, b))
+                continue
+            if a < lo:
+                out.append((a, lo))
+            if b > hi:
+                out.append((hi, b))
+        windows = out
+    return windows
+
+
+def _centre_distance(geom, pose, t6):
+    """|C_xy| (m), the distance of C from axis 1, at each theta6 of t6 (ndarray)."""
+    u, v, w, c0 = pose
+    ct, st = np.cos(t6), np.sin(t6)
+    return np.hypot(c0[0] - geom.a5 * (ct * u[0] - st * v[0]),
+                    c0[1] - geom.a5 * (ct * u[1] - st * v[1]))
 
 
 def _trig_eval(a_k, b_k, t, derivatives=0):
@@ -536,15 +901,33 @@ def solve_all(geom, T_base_flange):
         # g vanishes identically or is not a clean degree-10 polynomial: scan every branch.
         flat = np.array([[0.0, 2.0 * np.pi]])
         t = np.zeros(0)
+    axis = axis_windows(geom, pose)
     theta, branch, unresolved = _assign_and_polish(geom, pose, t)
     # Roots that would not polish (a square-root corner at the reach boundary) are searched
     # again around their position, like the stretches where g is below its noise.
-    windows = ([(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
-               + [(x - 1e-4, x + 1e-4) for x in unresolved])
+    flats = [(a - max(1e-7, b - a), b + max(1e-7, b - a)) for a, b in flat]
+    # Where C passes within _AXIS_SKIP of axis 1 the theta1 search below covers the flat
+    # stretches' scans. The windows of unpolished roots are always scanned: the reach
+    # boundary (full stretch or fold) is the theta6 search's to resolve.
+    if axis:
+        flats = _subtract_intervals(flats, axis_windows(geom, pose, _AXIS_SKIP))
+    windows = flats + [(x - 1e-4, x + 1e-4) for x in unresolved]
+    if len(windows) > 1:
+        windows = [tuple(iv) for iv in _merge_intervals(np.array(windows), gap=0.0)]
     for a, b in windows:
         th, br = _scan_interval(geom, pose, a, b, n=max(64, min(4096, int((b - a) / _SCAN_STEP))))
         theta = np.concatenate([theta, th])
         branch = np.concatenate([branch, br])
+    if axis:
+        # Where C passes close to axis 1 the theta1 search replaces the theta6 search.
+        keep = _centre_distance(geom, pose, theta[:, 5]) >= _AXIS_HANDOFF
+        theta, branch = theta[keep], branch[keep]
+        for lo, hi in axis:
+            # Searched a margin beyond the pass: at the ends of its theta6 range the theta1
+            # grid thins out, and there the theta6 search's own scans were not run.
+            th, br = _scan_axis(geom, pose, lo - _AXIS_MARGIN, hi + _AXIS_MARGIN)
+            theta = np.concatenate([theta, th])
+            branch = np.concatenate([branch, br])
     return theta, branch
 
 
@@ -565,6 +948,11 @@ def _assign_and_polish(geom, pose, t):
         # The branch that vanishes at a root of g; a second one only where both nearly
         # vanish (the two elbows meeting at the reach boundary).
         best = min(af)
+        if best == math.inf:
+            # Polished beyond the reach boundary (every branch out of reach): the root
+            # belongs to the two elbows meeting there; the boundary scan resolves it.
+            unresolved.append(t6)
+            continue
         for (sh, el), a in zip(BRANCHES, af):
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
                 continue
@@ -574,11 +962,16 @@ def _assign_and_polish(geom, pose, t):
                 if _POLISH_ABOVE < abs(fr) < 1e-5:
                     ts, fr = _bracket_refine(geom, pose, ts, sh, el)
                 if abs(fr) > _POLISH_ABOVE:
+                    # Left to the scan around it: a root that will not polish sits at a
+                    # corner or a near-double root, where a near-solution is no answer.
                     unresolved.append(ts)
+                    continue
             f, theta, K = branch_scalar(geom, P, ts, sh, el, angles=True)
             if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:
                 thetas.append(theta)
                 branches.append((float(sh), float(el)))
+            elif abs(K) > 1.0 + 1e-12:
+                unresolved.append(ts)
     return (np.array(thetas, dtype=float).reshape(-1, 6),
             np.array(branches, dtype=float).reshape(-1, 2), np.array(unresolved))
 
