@@ -30,7 +30,7 @@ WIDE = 2.0 * math.pi
 
 def paper_model(**overrides):
     """Build the paper's geometry (Wu et al. 2015, Table I) with wide limits."""
-    builder = getattr(RobotModel, 'wu2015', RobotModel.ma1400)
+    builder = RobotModel.wu2015
     return _widened(builder(), overrides)
 
 
@@ -311,7 +311,7 @@ FOLD_POINT_41_ROWS = np.array([
 @pytest.mark.parametrize('q, count', [(THETA5_PI_ON_AXIS, 4), (WRONG_JOINT_LIMITS_ON_AXIS, 8),
                                       (ON_AXIS_MOVED_2_9, 8), (STRETCH_1E_5_THREE_OF_FOUR, 4)])
 def test_issue_reproductions(q, count):
-    model = getattr(RobotModel, 'wu2015', RobotModel.ma1400)()
+    model = RobotModel.wu2015()
     q = np.array(q)
     T = model.fk(q)
     S = model.ik_all(T, within_limits=False)
@@ -324,7 +324,7 @@ def test_issue_reproductions(q, count):
 
 
 def test_fold_point_pose_gives_one_row_per_solution():
-    model = getattr(RobotModel, 'wu2015', RobotModel.ma1400)()
+    model = RobotModel.wu2015()
     S = model.ik_all(FOLD_POINT_41_ROWS, within_limits=False)
     ref = model.theta_to_q(reference_solutions(model, FOLD_POINT_41_ROWS, n=400000,
                                                singular=True))
