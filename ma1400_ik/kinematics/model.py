@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from . import offset_wrist, paper
+from . import kernels, offset_wrist, paper
 from .config import parameters_from_yaml
 from .dh import DHTable
 from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
@@ -97,6 +97,8 @@ class RobotModel:
         self._shift_list = self._theta_shift.tolist()
         self._lo_list = (self.qlim[:, 0] - LIMIT_SLACK).tolist()
         self._hi_list = (self.qlim[:, 1] + LIMIT_SLACK).tolist()
+        self._kernel_params = kernels.pack_model(self, WARM_RADIUS, _CERT_SLACK, _SAMPLE_EXTRA,
+                                                 _LINEAR_TOL, _SAMPLE_FRACTIONS)
 
     # ---------------------------------------------------------------------------- builders
 
@@ -230,7 +232,7 @@ class RobotModel:
         _check_max_step(max_step)
         if method not in ('robust', 'paper'):
             raise ValueError("method must be 'robust' or 'paper', got %r" % (method,))
-        problem = rigid_problem(T)
+        problem = None if kernels.ENABLED and kernels.is_rigid(T) else rigid_problem(T)
         if problem is not None:
             return IKResult.failure('invalid_pose', 'Invalid target pose: %s.' % problem)
         if seed_q is not None and _not_finite(seed_q):
@@ -285,6 +287,8 @@ class RobotModel:
         _check_max_step(max_step)
         n = 0 if _not_finite(prev) else Ts.shape[0]
         rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
+        if kernels.ENABLED and not self.geometry.spherical:
+            return self._ik_path_kernel(Ts, prev, rigid, n, max_step, Q, ok)
         i, block, rate = 0, _BLOCK_MIN, 0.0
         while i < n:
             # Many poses at once where the path is smooth (see _path_block); the answers are
@@ -378,6 +382,8 @@ class RobotModel:
         :return: (result or None, certified): certified when cheap checks rule out a nearer
             solution elsewhere; an uncertified result is still FK-verified.
         """
+        if kernels.ENABLED:
+            return self._ik_local_kernel(T, seed_q)
         g = self.geometry
         if g.spherical:
             return None, False
@@ -415,6 +421,36 @@ class RobotModel:
         certified = step <= WARM_RADIUS and self._locally_unique(g, P, t6, shoulder, elbow, K,
                                                                  step, slope)
         return result, certified
+
+    # ------------------------------------------------------------- the compiled warm path
+
+    def _ik_local_kernel(self, T, seed_q):
+        """:meth:`_ik_local` by ``kernels.warm_solve``: the same answers, compiled."""
+        q, out = np.empty(6), np.empty(4)
+        code = kernels.warm_solve(self._kernel_params, np.ascontiguousarray(T), seed_q, q, out)
+        if code == kernels.NO_RESULT:
+            return None, False
+        return (IKResult(True, q, 'success', int(out[0]), out[1], out[2],
+                         'Solved by a warm start from the seed.', None),
+                code == kernels.CERTIFIED)
+
+    def _ik_path_kernel(self, Ts, prev, rigid, n, max_step, Q, ok):
+        """
+        :meth:`ik_path`'s chain by ``kernels.path_chain``: certified warm poses in the kernel,
+        every other pose by :meth:`ik` (as the Python chain), then the kernel again.
+        """
+        Ts = np.ascontiguousarray(Ts)
+        prev = prev.copy()
+        limit = math.inf if max_step is None else float(max_step)
+        i = 0
+        while i < n:
+            i = kernels.path_chain(self._kernel_params, Ts, rigid, i, prev, limit, Q, ok)
+            if i < n:
+                r = self.ik(Ts[i], prev, max_step=max_step)
+                if r.success:
+                    Q[i], ok[i], prev[:] = r.q, True, r.q
+                i += 1
+        return Q, ok
 
     def _path_block(self, Ts, prev, rate, max_step):
         """

@@ -1,0 +1,571 @@
+"""
+Compiled kernels of the warm path: one branch's f_b, the warm local solve, the angles of a
+root, the FK residual, the warm certificate and the ``ik_path`` chain.
+
+Each kernel is a plain loop over floats and flat float64 arrays, compiled by numba
+(``@njit(cache=True)``) when numba is installed. With ``MA1400_IK_NO_JIT=1`` in the
+environment (or without numba) the very same functions run as plain Python, for debugging;
+``py_func(kernel)`` gives the plain Python function of a compiled kernel, so a test can
+compare the two in one process.
+
+The kernels read the robot from one float64 array, ``params`` (shape (N_PARAMS,)), built by
+:func:`pack_model` from a ``RobotModel``; the indices are the ``_I_*`` constants below.
+Names as in ``model`` and ``offset_wrist``: ``q`` joint values (rad), ``theta`` DH angles
+(rad), ``T`` a tool pose in the base frame, shape (4, 4), metres, ``P`` the 12 floats
+(u, v, w, c0) of a flange pose (``offset_wrist.pose_floats``).
+
+Compilation is cached on disk: in the package's ``__pycache__`` when the package directory
+is writable, else in ``$NUMBA_CACHE_DIR`` (set here to ``$XDG_CACHE_HOME/ma1400_ik/numba``,
+default ``~/.cache/ma1400_ik/numba``, when the user has not set it). ``python -m
+ma1400_ik.kinematics.kernels --compile`` fills the cache ahead (``./run.sh setup`` runs it).
+"""
+
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from . import offset_wrist
+from .transforms import RIGID_TOLERANCE
+
+#: False when the kernels run as plain Python (MA1400_IK_NO_JIT=1, or numba missing).
+JIT = os.environ.get('MA1400_IK_NO_JIT', '') in ('', '0')
+#: RobotModel uses the kernels when True; False runs the model's own numpy/Python warm path
+#: (the code the kernels replace), which the equivalence tests use as the reference.
+ENABLED = True
+
+
+def _package_dir_writable():
+    here = os.path.dirname(os.path.abspath(__file__))
+    cache = os.path.join(here, '__pycache__')
+    try:
+        os.makedirs(cache, exist_ok=True)
+        probe = os.path.join(cache, '.ma1400_ik_write_probe_%d' % os.getpid())
+        with open(probe, 'w'):
+            pass
+        os.remove(probe)
+        return True
+    except OSError:
+        return False
+
+
+def user_cache_dir():
+    """Return the per-user numba cache directory used when the package is read-only."""
+    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    return os.path.join(base, 'ma1400_ik', 'numba')
+
+
+if JIT:
+    if not os.environ.get('NUMBA_CACHE_DIR') and not _package_dir_writable():
+        os.environ['NUMBA_CACHE_DIR'] = user_cache_dir()
+    try:
+        import numba
+    except ImportError:          # numba is a pinned requirement; run uncompiled without it
+        JIT = False
+    else:
+        if os.environ.get('NUMBA_CACHE_DIR'):
+            numba.config.CACHE_DIR = os.environ['NUMBA_CACHE_DIR']
+
+
+def _kernel(fn):
+    """Compile ``fn`` with numba (nopython, cached on disk), or return it as it is."""
+    if JIT:
+        return numba.njit(cache=True, nogil=True)(fn)
+    return fn
+
+
+def py_func(kernel):
+    """Return the plain Python function of a kernel (itself when not compiled)."""
+    return getattr(kernel, 'py_func', kernel)
+
+
+TWO_PI = 2.0 * math.pi
+_NEWTON_H = offset_wrist._NEWTON_H
+_F_TOL = offset_wrist._F_TOL
+#: The warm path keeps a root only below this |f_b| (as ``RobotModel._ik_local``).
+_WARM_F_TOL = 1e-13
+_LOCAL_ITERATIONS = 12
+
+# Layout of ``params``.
+_I_A1, _I_A2, _I_A3, _I_A5, _I_D1, _I_D4, _I_D6 = 0, 1, 2, 3, 4, 5, 6
+_I_L, _I_BETA, _I_COS_BETA, _I_SIN_BETA, _I_K_SUB, _I_K_DIV = 7, 8, 9, 10, 11, 12
+_I_SIGN, _I_SHIFT, _I_LO, _I_HI = 13, 19, 25, 31            # 6 each
+_I_TOL, _I_PLAIN, _I_SPHERICAL = 37, 38, 39
+_I_DH_A, _I_DH_D, _I_DH_CA, _I_DH_SA = 40, 46, 52, 58      # 6 each
+_I_BASE, _I_TOOL, _I_BASE_INV, _I_TOOL_INV = 64, 80, 96, 112  # 16 each, row-major
+_I_WARM_RADIUS, _I_CERT_SLACK, _I_SAMPLE_EXTRA, _I_LINEAR_TOL = 128, 129, 130, 131
+_I_FRACTIONS = 132                                           # 4
+N_PARAMS = 136
+
+# Codes of warm_solve.
+NO_RESULT, VERIFIED, CERTIFIED = 0, 1, 2
+
+
+def pack_model(model, warm_radius, cert_slack, sample_extra, linear_tol, fractions):
+    """
+    Build the ``params`` array of a RobotModel and its warm-certificate constants.
+
+    :return: ndarray, shape (N_PARAMS,), float64.
+    """
+    g = model.geometry
+    p = np.zeros(N_PARAMS)
+    p[:_I_SIGN] = (g.a1, g.a2, g.a3, g.a5, g.d1, g.d4, g.d6, g.L, g.beta, g.cos_beta,
+                   g.sin_beta, g.k_sub, g.k_div)
+    p[_I_SIGN:_I_SIGN + 6] = model._sign_list
+    p[_I_SHIFT:_I_SHIFT + 6] = model._shift_list
+    p[_I_LO:_I_LO + 6] = model._lo_list
+    p[_I_HI:_I_HI + 6] = model._hi_list
+    p[_I_TOL] = model.tolerance
+    p[_I_PLAIN] = 1.0 if model._plain else 0.0
+    p[_I_SPHERICAL] = 1.0 if g.spherical else 0.0
+    rows = model.dh._rows
+    for j in range(6):
+        a, d, ca, sa = rows[j]
+        p[_I_DH_A + j], p[_I_DH_D + j], p[_I_DH_CA + j], p[_I_DH_SA + j] = a, d, ca, sa
+    p[_I_BASE:_I_BASE + 16] = model.T_base_dh.ravel()
+    p[_I_TOOL:_I_TOOL + 16] = model.T_flange_tool.ravel()
+    p[_I_BASE_INV:_I_BASE_INV + 16] = model._T_dh_base.ravel()
+    p[_I_TOOL_INV:_I_TOOL_INV + 16] = model._T_tool_flange.ravel()
+    p[_I_WARM_RADIUS], p[_I_CERT_SLACK] = warm_radius, cert_slack
+    p[_I_SAMPLE_EXTRA], p[_I_LINEAR_TOL] = sample_extra, linear_tol
+    p[_I_FRACTIONS:_I_FRACTIONS + 4] = fractions
+    return p
+
+
+# --------------------------------------------------------------------------------------------
+# One branch: f_b, its derivative, the angles of a root.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def branch_value(params, P, t6, shoulder, elbow):
+    """
+    ``f_b(t6)`` of branch (shoulder, elbow): ``offset_wrist.branch_scalar`` without angles.
+
+    :param P: ndarray (12,), the flange pose floats. :return: float.
+    """
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    P2 = Px * Px + Py * Py
+    K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+    sigma = elbow * math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+    X = params[_I_A2] * K + params[_I_L]
+    Y = params[_I_A2] * sigma
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / P2
+    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / P2
+    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+
+
+@_kernel
+def branch_slope(params, P, t6, shoulder, elbow):
+    """Forward-difference derivative of f_b at ``t6`` (step ``offset_wrist._NEWTON_H``)."""
+    f0 = branch_value(params, P, t6, shoulder, elbow)
+    return (branch_value(params, P, t6 + _NEWTON_H, shoulder, elbow) - f0) / _NEWTON_H
+
+
+@_kernel
+def branch_angles(params, P, t6, shoulder, elbow, theta):
+    """
+    ``f_b(t6)`` and the DH angles there: ``offset_wrist.branch_scalar(..., angles=True)``.
+
+    :param theta: ndarray (6,), filled with the DH angles (rad).
+    :return: (f, K); |K| <= 1 where the branch is reachable.
+    """
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    P2 = Px * Px + Py * Py
+    K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+    sigma = elbow * math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+    X = params[_I_A2] * K + params[_I_L]
+    Y = params[_I_A2] * sigma
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / P2
+    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / P2
+    f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+    theta3 = math.atan2(sigma, min(max(K, -1.0), 1.0)) - params[_I_BETA]
+    theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
+    c4, s4 = math.cos(theta4), math.sin(theta4)
+    x4x, x4y, x4z = c4 * c1 * c23 + s4 * s1, c4 * s1 * c23 - s4 * c1, -c4 * s23
+    theta[0] = math.atan2(s1, c1)
+    theta[1] = math.atan2(s23, c23) - theta3
+    theta[2] = theta3
+    theta[3] = theta4
+    theta[4] = math.atan2(-(x5x * c1 * s23 + x5y * s1 * s23 + x5z * c23),
+                          x5x * x4x + x5y * x4y + x5z * x4z)
+    theta[5] = t6
+    return f, K
+
+
+@_kernel
+def arm_branch(params, theta2, theta3):
+    """Shoulder and elbow signs (+-1.0) of DH angles theta2, theta3 (``model._arm_branch``)."""
+    t23 = theta2 + theta3
+    radial = (params[_I_A1] + params[_I_A2] * math.cos(theta2) + params[_I_A3] * math.cos(t23)
+              - params[_I_D4] * math.sin(t23))
+    elbow_sin = math.sin(theta3 + params[_I_BETA])
+    return 1.0 if radial >= 0.0 else -1.0, 1.0 if elbow_sin >= 0.0 else -1.0
+
+
+# --------------------------------------------------------------------------------------------
+# The warm local solve and its certificate.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def local_solve(params, P, t6, shoulder, elbow, max_iterations):
+    """
+    Secant search for the root of f_b nearest ``t6`` (``offset_wrist.local_solve``).
+
+    :return: (t6, f, iterations, slope); ``slope`` is the last secant estimate of f_b'.
+    """
+    t0, f0 = t6, branch_value(params, P, t6, shoulder, elbow)
+    t1 = t0 + _NEWTON_H
+    f1 = branch_value(params, P, t1, shoulder, elbow)
+    if abs(f0) <= _F_TOL:
+        return t0, f0, 0, (f1 - f0) / _NEWTON_H
+    for it in range(1, max_iterations + 1):
+        if f1 == f0:
+            return t1, f1, it, 0.0
+        slope = (f1 - f0) / (t1 - t0)
+        step = -f1 / slope
+        if step > 0.05:
+            step = 0.05
+        elif step < -0.05:
+            step = -0.05
+        t0, f0 = t1, f1
+        t1 = t1 + step
+        f1 = branch_value(params, P, t1, shoulder, elbow)
+        if abs(f1) <= _F_TOL:
+            return t1, f1, it, slope
+    return t1, f1, max_iterations, 0.0
+
+
+@_kernel
+def locally_unique(params, P, t6, shoulder, elbow, K, step, slope):
+    """
+    The warm certificate: no other solution within ``step`` of the seed (see
+    ``RobotModel._locally_unique`` for the three tests and their bounds).
+
+    :return: bool.
+    """
+    a5 = params[_I_A5]
+    margin = 2.0 * step + params[_I_CERT_SLACK]
+    ct, st = math.cos(t6), math.sin(t6)
+    Cx = P[9] - a5 * (ct * P[0] - st * P[3])
+    Cy = P[10] - a5 * (ct * P[1] - st * P[4])
+    Cz = P[11] - a5 * (ct * P[2] - st * P[5])
+    rho = math.hypot(Cx, Cy)
+    moved = a5 * margin
+    if not moved < rho or math.pi - math.asin(moved / rho) < margin:
+        return False
+    radial = shoulder * rho - params[_I_A1]
+    dK = ((2.0 * math.hypot(radial, params[_I_D1] - Cz) * moved + moved * moved)
+          / params[_I_K_DIV])
+    phi_min = math.acos(min(1.0, K + dK))
+    phi_max = math.acos(max(-1.0, K - dK))
+    if 2.0 * phi_min < margin or 2.0 * math.pi - 2.0 * phi_max < margin:
+        return False
+    if slope == 0.0:
+        return False
+    window = 2.0 * step + params[_I_SAMPLE_EXTRA]
+    tol = params[_I_LINEAR_TOL]
+    for k in range(4):
+        x = params[_I_FRACTIONS + k] * window
+        fx = branch_value(params, P, t6 + x, shoulder, elbow)
+        if abs(fx - slope * x) > tol * abs(slope * x):
+            return False
+    return True
+
+
+# --------------------------------------------------------------------------------------------
+# Poses: flange pose floats, FK and its residual.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def _mat4_mul(A, ia, B, ib, C):
+    """C (4, 4) = A[ia:ia+16] @ B[ib:ib+16], both flat row-major."""
+    for r in range(4):
+        for c in range(4):
+            s = 0.0
+            for k in range(4):
+                s += A[ia + 4 * r + k] * B[ib + 4 * k + c]
+            C[r, c] = s
+
+
+@_kernel
+def flange_floats(params, T, P):
+    """
+    Fill ``P`` (12,) with the flange pose floats of the tool pose ``T`` (4, 4).
+
+    The flange pose is ``T_dh_base @ T @ T_tool_flange`` (``T`` itself without tool or base).
+    """
+    if params[_I_PLAIN] != 0.0:
+        _pose_floats(params, T, P)
+        return
+    flat = np.empty(16)
+    for r in range(4):
+        for c in range(4):
+            flat[4 * r + c] = T[r, c]
+    M = np.empty((4, 4))
+    _mat4_mul(params, _I_BASE_INV, flat, 0, M)
+    for r in range(4):
+        for c in range(4):
+            flat[4 * r + c] = M[r, c]
+    _mat4_mul(flat, 0, params, _I_TOOL_INV, M)
+    _pose_floats(params, M, P)
+
+
+@_kernel
+def _pose_floats(params, F, P):
+    """Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4)."""
+    d6 = params[_I_D6]
+    for r in range(3):
+        P[r] = F[r, 0]
+        P[3 + r] = F[r, 1]
+        P[6 + r] = F[r, 2]
+        P[9 + r] = F[r, 3] - d6 * F[r, 2]
+
+
+@_kernel
+def fk_residual(params, q, T):
+    """
+    FK residual of ``q`` (6,) against ``T`` (4, 4): (position error (m), orientation error
+    (rad)), the angle of ``R_fk^T R_T`` (``model._residual``).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    px = py = pz = 0.0
+    for j in range(6):
+        th = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
+        a, d = params[_I_DH_A + j], params[_I_DH_D + j]
+        ca, sa = params[_I_DH_CA + j], params[_I_DH_SA + j]
+        ct, st = math.cos(th), math.sin(th)
+        yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
+        px, py, pz = (px + r00 * a * ct + r01 * a * st + r02 * d,
+                      py + r10 * a * ct + r11 * a * st + r12 * d,
+                      pz + r20 * a * ct + r21 * a * st + r22 * d)
+        r00, r01, r02 = (r00 * ct + r01 * st, r00 * yx + r01 * yy + r02 * sa,
+                         r00 * zx + r01 * zy + r02 * ca)
+        r10, r11, r12 = (r10 * ct + r11 * st, r10 * yx + r11 * yy + r12 * sa,
+                         r10 * zx + r11 * zy + r12 * ca)
+        r20, r21, r22 = (r20 * ct + r21 * st, r20 * yx + r21 * yy + r22 * sa,
+                         r20 * zx + r21 * zy + r22 * ca)
+    if params[_I_PLAIN] == 0.0:
+        # The tool pose: T_base_dh @ flange @ T_flange_tool.
+        flat = np.array([r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz,
+                         0.0, 0.0, 0.0, 1.0])
+        M = np.empty((4, 4))
+        _mat4_mul(params, _I_BASE, flat, 0, M)
+        for r in range(4):
+            for c in range(4):
+                flat[4 * r + c] = M[r, c]
+        _mat4_mul(flat, 0, params, _I_TOOL, M)
+        r00, r01, r02, px = M[0, 0], M[0, 1], M[0, 2], M[0, 3]
+        r10, r11, r12, py = M[1, 0], M[1, 1], M[1, 2], M[1, 3]
+        r20, r21, r22, pz = M[2, 0], M[2, 1], M[2, 2], M[2, 3]
+    t00, t01, t02, t03 = T[0, 0], T[0, 1], T[0, 2], T[0, 3]
+    t10, t11, t12, t13 = T[1, 0], T[1, 1], T[1, 2], T[1, 3]
+    t20, t21, t22, t23 = T[2, 0], T[2, 1], T[2, 2], T[2, 3]
+    pe = math.sqrt((px - t03) ** 2 + (py - t13) ** 2 + (pz - t23) ** 2)
+    # D = R_fk^T R_target: D[i][j] = column i of R_fk . column j of R_target.
+    d01 = r00 * t01 + r10 * t11 + r20 * t21
+    d10 = r01 * t00 + r11 * t10 + r21 * t20
+    d02 = r00 * t02 + r10 * t12 + r20 * t22
+    d20 = r02 * t00 + r12 * t10 + r22 * t20
+    d12 = r01 * t02 + r11 * t12 + r21 * t22
+    d21 = r02 * t01 + r12 * t11 + r22 * t21
+    trace = (r00 * t00 + r10 * t10 + r20 * t20 + r01 * t01 + r11 * t11 + r21 * t21
+             + r02 * t02 + r12 * t12 + r22 * t22)
+    sin_angle = 0.5 * math.sqrt((d21 - d12) ** 2 + (d02 - d20) ** 2 + (d10 - d01) ** 2)
+    return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
+
+
+@_kernel
+def is_rigid(T):
+    """
+    Tell whether ``transforms.rigid_problem(T)`` is None (the same tests, tolerance and
+    arithmetic), for a (4, 4) float64 ``T``; the caller asks ``rigid_problem`` for the reason.
+    """
+    for r in range(4):
+        for c in range(4):
+            if not math.isfinite(T[r, c]):
+                return False
+    largest = 0.0
+    for r in range(3):
+        for c in range(3):
+            largest = max(largest, abs(T[r, c]))
+    if largest > 1.0 + RIGID_TOLERANCE:
+        return False
+    deviation = 0.0
+    for i in range(3):
+        for j in range(i, 3):
+            d = T[0, i] * T[0, j] + T[1, i] * T[1, j] + T[2, i] * T[2, j]
+            deviation = max(deviation, abs(d - 1.0) if i == j else abs(d))
+    if deviation > RIGID_TOLERANCE:
+        return False
+    cx = T[1, 0] * T[2, 1] - T[2, 0] * T[1, 1]
+    cy = T[2, 0] * T[0, 1] - T[0, 0] * T[2, 1]
+    cz = T[0, 0] * T[1, 1] - T[1, 0] * T[0, 1]
+    if cx * T[0, 2] + cy * T[1, 2] + cz * T[2, 2] < 0.0:
+        return False
+    return T[3, 0] == 0.0 and T[3, 1] == 0.0 and T[3, 2] == 0.0 and T[3, 3] == 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# The warm path and the chain.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def warm_solve(params, T, seed, q, out):
+    """
+    The warm start of ``RobotModel._ik_local``: follow the seed's branch to the nearest root.
+
+    :param T: ndarray (4, 4), a rigid tool pose (m). :param seed: ndarray (6,), finite (rad).
+    :param q: ndarray (6,), filled with the solution (rad) unless NO_RESULT.
+    :param out: ndarray (4,), filled with (iterations, position error (m), orientation error
+        (rad), step (rad): the largest joint move from the seed).
+    :return: NO_RESULT, VERIFIED (FK-verified, within limits, not certified nearest) or
+        CERTIFIED (also proven the nearest solution, see ``locally_unique``).
+    """
+    if params[_I_SPHERICAL] != 0.0:
+        return NO_RESULT
+    theta = np.empty(6)
+    for j in range(6):
+        theta[j] = params[_I_SIGN + j] * seed[j] + params[_I_SHIFT + j]
+    shoulder, elbow = arm_branch(params, theta[1], theta[2])
+    P = np.empty(12)
+    flange_floats(params, T, P)
+    t6, f, iterations, slope = local_solve(params, P, theta[5], shoulder, elbow,
+                                           _LOCAL_ITERATIONS)
+    if not abs(f) <= _WARM_F_TOL:
+        return NO_RESULT
+    f, K = branch_angles(params, P, t6, shoulder, elbow, theta)
+    if not -1.0 <= K <= 1.0:
+        return NO_RESULT
+    step = 0.0
+    for j in range(6):
+        lo, hi = params[_I_LO + j], params[_I_HI + j]
+        v = params[_I_SIGN + j] * (theta[j] - params[_I_SHIFT + j])
+        v += TWO_PI * np.rint((seed[j] - v) / TWO_PI)    # the winding nearest the seed
+        if v < lo:
+            v += TWO_PI
+        elif v > hi:
+            v -= TWO_PI
+        if not lo <= v <= hi:
+            return NO_RESULT
+        step = max(step, abs(v - seed[j]))
+        q[j] = v
+    pe, oe = fk_residual(params, q, T)
+    tol = params[_I_TOL]
+    if not (pe <= tol and oe <= tol):
+        return NO_RESULT
+    out[0], out[1], out[2], out[3] = iterations, pe, oe, step
+    if step <= params[_I_WARM_RADIUS] and locally_unique(params, P, t6, shoulder, elbow, K,
+                                                         step, slope):
+        return CERTIFIED
+    return VERIFIED
+
+
+@_kernel
+def path_chain(params, Ts, rigid, start, prev, max_step, Q, ok):
+    """
+    Run the ``ik_path`` chain from pose ``start`` while every pose is certified warm.
+
+    Pose i is solved from ``prev`` (the last good solution, updated in place): a certified
+    warm answer within ``max_step`` (rad; inf for none) is taken (Q[i], ok[i] = True); a
+    certified one that moves further fails that pose (``ik()``'s 'no_continuous'); a pose
+    that is not rigid fails (``ik()``'s 'invalid_pose'). Any other pose is ``ik()``'s to
+    decide: the chain stops there.
+
+    :param Ts: ndarray (N, 4, 4). :param rigid: bool ndarray (N,), ``rigid_mask(Ts)``.
+    :param Q: ndarray (N, 6), ``ok``: bool ndarray (N,), filled in.
+    :return: the index of the first pose the caller must solve with ``ik()`` (N when none).
+    """
+    n = Ts.shape[0]
+    q = np.empty(6)
+    out = np.empty(4)
+    i = start
+    while i < n:
+        if rigid[i]:
+            code = warm_solve(params, Ts[i], prev, q, out)
+            if code != CERTIFIED:
+                return i
+            if out[3] <= max_step:
+                for j in range(6):
+                    Q[i, j] = q[j]
+                    prev[j] = q[j]
+                ok[i] = True
+        i += 1
+    return n
+
+
+# --------------------------------------------------------------------------------------------
+# Compilation ahead of use.
+# --------------------------------------------------------------------------------------------
+
+def warm_up(model=None):
+    """
+    Compile (or load from the cache) every kernel for the argument types the model passes.
+
+    :param model: a RobotModel, or None for the built-in MA1400.
+    :return: float, seconds spent.
+    """
+    t = time.perf_counter()
+    if model is None:
+        from .model import RobotModel
+        model = RobotModel.ma1400()
+    q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    T = model.fk(q)
+    model.ik(T, q + 0.01)
+    Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
+    model.ik_path(Ts, q)
+    P = np.empty(12)
+    flange_floats(model._kernel_params, T, P)
+    branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
+    return time.perf_counter() - t
+
+
+def main(argv=None):
+    """Command line: ``--compile`` fills the cache for both built-in arms and says how long."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv != ['--compile']:
+        print('usage: python -m ma1400_ik.kinematics.kernels --compile', file=sys.stderr)
+        return 2
+    if not JIT:
+        print('[kernels] not compiled (MA1400_IK_NO_JIT=1 or numba missing): plain Python')
+        return 0
+    from .model import RobotModel
+    t = time.perf_counter()
+    for name in ('ma1400', 'wu2015'):
+        warm_up(RobotModel.builtin(name))
+    cache = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
+        os.path.dirname(os.path.abspath(__file__)), '__pycache__')
+    print('[kernels] compiled (or loaded) the numba kernels in %.1f s; cache: %s'
+          % (time.perf_counter() - t, cache))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
