@@ -40,6 +40,10 @@ setup() {
     # ROS writes a log file per process: keep them inside the project.
     export ROS_HOME="${ROS_HOME:-$PWD/.ros_home}"
     export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+    # Compile the numba kernels now (cached on disk), not on the first solve: the source
+    # tree's copy (tests, tools) and the installed one (the node), which cache apart.
+    python -m ma1400_ik.kinematics --compile
+    (cd / && python -m ma1400_ik.kinematics --compile)
 }
 
 mkdir -p log

@@ -37,7 +37,7 @@ from sensor_msgs.msg import JointState
 
 from .conversions import joint_state_msg, q_from_joint_state, quote, transform_from_pose_msg
 from .diagnostics import SolveWindow
-from .kinematics import RobotModel
+from .kinematics import kernels, RobotModel
 from .kinematics.parameters import DEFAULTS, PARAMETERS, validate_parameters
 
 #: IKResult.status -> SolveIK error code.
@@ -99,6 +99,7 @@ class IKNode(Node):
                                  JOINT_STATES_QOS)
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
         self.create_timer(1.0, self._publish_diagnostics)
+        kernels.warm_up(self._model)      # load the compiled kernels before the first target
         self.get_logger().info(
             'ready: %s solver, a5 = %.4g m, base frame %s, max_joint_step %.3g rad'
             % (self._params['solver.method'], self._model.geometry.a5,

@@ -70,8 +70,13 @@ def measure(label, cmd, Ts, runs, service_calls, model):
     from ma1400_ik_interfaces.srv import SolveIK
     from sensor_msgs.msg import JointState
 
+    t = time.perf_counter()
     node = NodeUnderTest(command=cmd, client_name='bench_client', service=service_calls > 0)
     results = []
+    if service_calls:
+        print('  %-10s start to ready: %.2f s (process start to its solve_ik service seen by '
+              'the client; numba kernels from the warm cache)'
+              % (label, time.perf_counter() - t), flush=True)
     try:
         s = node.streamer(Ts, depth=10)
         # Warm-up (seeds the node); then the stream continues along the seam without a jump.

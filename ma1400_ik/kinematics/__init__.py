@@ -1,7 +1,7 @@
 """
 ROS-free kinematics core of ma1400_ik: FK and every IK solution of the Yaskawa MA1400.
 
-Imports numpy and PyYAML only. The public API::
+Imports numpy, PyYAML and numba (its warm-path kernels; optional) only. The public API::
 
     from ma1400_ik.kinematics import RobotModel, IKResult
     model = RobotModel.ma1400()                  # or RobotModel.from_yaml(path)

@@ -17,7 +17,7 @@ Names as in ``model`` and ``offset_wrist``: ``q`` joint values (rad), ``theta`` 
 Compilation is cached on disk: in the package's ``__pycache__`` when the package directory
 is writable, else in ``$NUMBA_CACHE_DIR`` (set here to ``$XDG_CACHE_HOME/ma1400_ik/numba``,
 default ``~/.cache/ma1400_ik/numba``, when the user has not set it). ``python -m
-ma1400_ik.kinematics.kernels --compile`` fills the cache ahead (``./run.sh setup`` runs it).
+ma1400_ik.kinematics --compile`` fills the cache ahead (``./run.sh setup`` runs it).
 """
 
 import math
@@ -32,8 +32,9 @@ from .transforms import RIGID_TOLERANCE
 
 #: False when the kernels run as plain Python (MA1400_IK_NO_JIT=1, or numba missing).
 JIT = os.environ.get('MA1400_IK_NO_JIT', '') in ('', '0')
-#: RobotModel uses the kernels when True; False runs the model's own numpy/Python warm path
-#: (the code the kernels replace), which the equivalence tests use as the reference.
+#: RobotModel uses the kernels when True (compiled, or as plain Python with
+#: MA1400_IK_NO_JIT=1); False (numba missing, or set by a test) runs the model's own
+#: numpy/Python warm path, the code the kernels replace: the equivalence tests' reference.
 ENABLED = True
 
 
@@ -62,8 +63,8 @@ if JIT:
         os.environ['NUMBA_CACHE_DIR'] = user_cache_dir()
     try:
         import numba
-    except ImportError:          # numba is a pinned requirement; run uncompiled without it
-        JIT = False
+    except ImportError:          # numba is a pinned requirement; without it, no kernels
+        JIT = ENABLED = False
     else:
         if os.environ.get('NUMBA_CACHE_DIR'):
             numba.config.CACHE_DIR = os.environ['NUMBA_CACHE_DIR']
@@ -94,10 +95,10 @@ _I_L, _I_BETA, _I_COS_BETA, _I_SIN_BETA, _I_K_SUB, _I_K_DIV = 7, 8, 9, 10, 11, 1
 _I_SIGN, _I_SHIFT, _I_LO, _I_HI = 13, 19, 25, 31            # 6 each
 _I_TOL, _I_PLAIN, _I_SPHERICAL = 37, 38, 39
 _I_DH_A, _I_DH_D, _I_DH_CA, _I_DH_SA = 40, 46, 52, 58      # 6 each
-_I_BASE, _I_TOOL, _I_BASE_INV, _I_TOOL_INV = 64, 80, 96, 112  # 16 each, row-major
-_I_WARM_RADIUS, _I_CERT_SLACK, _I_SAMPLE_EXTRA, _I_LINEAR_TOL = 128, 129, 130, 131
-_I_FRACTIONS = 132                                           # 4
-N_PARAMS = 136
+_I_BASE, _I_TOOL = 64, 80                                  # 16 each, row-major
+_I_WARM_RADIUS, _I_CERT_SLACK, _I_SAMPLE_EXTRA, _I_LINEAR_TOL = 96, 97, 98, 99
+_I_FRACTIONS = 100                                           # 4
+N_PARAMS = 104
 
 # Codes of warm_solve.
 NO_RESULT, VERIFIED, CERTIFIED = 0, 1, 2
@@ -126,8 +127,6 @@ def pack_model(model, warm_radius, cert_slack, sample_extra, linear_tol, fractio
         p[_I_DH_A + j], p[_I_DH_D + j], p[_I_DH_CA + j], p[_I_DH_SA + j] = a, d, ca, sa
     p[_I_BASE:_I_BASE + 16] = model.T_base_dh.ravel()
     p[_I_TOOL:_I_TOOL + 16] = model.T_flange_tool.ravel()
-    p[_I_BASE_INV:_I_BASE_INV + 16] = model._T_dh_base.ravel()
-    p[_I_TOOL_INV:_I_TOOL_INV + 16] = model._T_tool_flange.ravel()
     p[_I_WARM_RADIUS], p[_I_CERT_SLACK] = warm_radius, cert_slack
     p[_I_SAMPLE_EXTRA], p[_I_LINEAR_TOL] = sample_extra, linear_tol
     p[_I_FRACTIONS:_I_FRACTIONS + 4] = fractions
@@ -316,31 +315,11 @@ def _mat4_mul(A, ia, B, ib, C):
 
 
 @_kernel
-def flange_floats(params, T, P):
+def flange_floats(params, F, P):
     """
-    Fill ``P`` (12,) with the flange pose floats of the tool pose ``T`` (4, 4).
-
-    The flange pose is ``T_dh_base @ T @ T_tool_flange`` (``T`` itself without tool or base).
+    Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4)
+    (``offset_wrist.pose_floats``).
     """
-    if params[_I_PLAIN] != 0.0:
-        _pose_floats(params, T, P)
-        return
-    flat = np.empty(16)
-    for r in range(4):
-        for c in range(4):
-            flat[4 * r + c] = T[r, c]
-    M = np.empty((4, 4))
-    _mat4_mul(params, _I_BASE_INV, flat, 0, M)
-    for r in range(4):
-        for c in range(4):
-            flat[4 * r + c] = M[r, c]
-    _mat4_mul(flat, 0, params, _I_TOOL_INV, M)
-    _pose_floats(params, M, P)
-
-
-@_kernel
-def _pose_floats(params, F, P):
-    """Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4)."""
     d6 = params[_I_D6]
     for r in range(3):
         P[r] = F[r, 0]
@@ -438,10 +417,12 @@ def is_rigid(T):
 # --------------------------------------------------------------------------------------------
 
 @_kernel
-def warm_solve(params, T, seed, q, out):
+def warm_solve(params, F, T, seed, q, out):
     """
     The warm start of ``RobotModel._ik_local``: follow the seed's branch to the nearest root.
 
+    :param F: ndarray (4, 4), the flange pose of ``T`` (``RobotModel._flange_pose``; numpy
+        makes it, so the kernels see the very floats the Python path sees).
     :param T: ndarray (4, 4), a rigid tool pose (m). :param seed: ndarray (6,), finite (rad).
     :param q: ndarray (6,), filled with the solution (rad) unless NO_RESULT.
     :param out: ndarray (4,), filled with (iterations, position error (m), orientation error
@@ -456,7 +437,7 @@ def warm_solve(params, T, seed, q, out):
         theta[j] = params[_I_SIGN + j] * seed[j] + params[_I_SHIFT + j]
     shoulder, elbow = arm_branch(params, theta[1], theta[2])
     P = np.empty(12)
-    flange_floats(params, T, P)
+    flange_floats(params, F, P)
     t6, f, iterations, slope = local_solve(params, P, theta[5], shoulder, elbow,
                                            _LOCAL_ITERATIONS)
     if not abs(f) <= _WARM_F_TOL:
@@ -489,7 +470,7 @@ def warm_solve(params, T, seed, q, out):
 
 
 @_kernel
-def path_chain(params, Ts, rigid, start, prev, max_step, Q, ok):
+def path_chain(params, Fs, Ts, rigid, start, prev, max_step, Q, ok):
     """
     Run the ``ik_path`` chain from pose ``start`` while every pose is certified warm.
 
@@ -499,7 +480,8 @@ def path_chain(params, Ts, rigid, start, prev, max_step, Q, ok):
     that is not rigid fails (``ik()``'s 'invalid_pose'). Any other pose is ``ik()``'s to
     decide: the chain stops there.
 
-    :param Ts: ndarray (N, 4, 4). :param rigid: bool ndarray (N,), ``rigid_mask(Ts)``.
+    :param Fs: ndarray (N, 4, 4), the flange poses of ``Ts`` (N, 4, 4).
+    :param rigid: bool ndarray (N,), ``rigid_mask(Ts)``.
     :param Q: ndarray (N, 6), ``ok``: bool ndarray (N,), filled in.
     :return: the index of the first pose the caller must solve with ``ik()`` (N when none).
     """
@@ -509,7 +491,7 @@ def path_chain(params, Ts, rigid, start, prev, max_step, Q, ok):
     i = start
     while i < n:
         if rigid[i]:
-            code = warm_solve(params, Ts[i], prev, q, out)
+            code = warm_solve(params, Fs[i], Ts[i], prev, q, out)
             if code != CERTIFIED:
                 return i
             if out[3] <= max_step:
@@ -538,11 +520,15 @@ def warm_up(model=None):
         model = RobotModel.ma1400()
     q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
     T = model.fk(q)
-    model.ik(T, q + 0.01)
+    # The layouts a caller's pose may come in: C, Fortran, a strided view, read-only.
+    frozen = T.copy()
+    frozen.flags.writeable = False
+    for pose in (T, np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 0], frozen):
+        model.ik(pose, q + 0.01)
     Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
     model.ik_path(Ts, q)
     P = np.empty(12)
-    flange_floats(model._kernel_params, T, P)
+    flange_floats(model._kernel_params, model._flange_pose(T), P)
     branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
     return time.perf_counter() - t
 
@@ -551,7 +537,7 @@ def main(argv=None):
     """Command line: ``--compile`` fills the cache for both built-in arms and says how long."""
     argv = sys.argv[1:] if argv is None else argv
     if argv != ['--compile']:
-        print('usage: python -m ma1400_ik.kinematics.kernels --compile', file=sys.stderr)
+        print('usage: python -m ma1400_ik.kinematics --compile', file=sys.stderr)
         return 2
     if not JIT:
         print('[kernels] not compiled (MA1400_IK_NO_JIT=1 or numba missing): plain Python')
@@ -562,10 +548,8 @@ def main(argv=None):
         warm_up(RobotModel.builtin(name))
     cache = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
         os.path.dirname(os.path.abspath(__file__)), '__pycache__')
-    print('[kernels] compiled (or loaded) the numba kernels in %.1f s; cache: %s'
-          % (time.perf_counter() - t, cache))
+    print('[kernels] numba kernels of %s compiled (or loaded from the cache) in %.1f s; '
+          'cache: %s' % (os.path.dirname(os.path.abspath(__file__)), time.perf_counter() - t,
+                         cache))
     return 0
 
-
-if __name__ == '__main__':
-    sys.exit(main())

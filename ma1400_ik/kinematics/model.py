@@ -427,7 +427,9 @@ class RobotModel:
     def _ik_local_kernel(self, T, seed_q):
         """:meth:`_ik_local` by ``kernels.warm_solve``: the same answers, compiled."""
         q, out = np.empty(6), np.empty(4)
-        code = kernels.warm_solve(self._kernel_params, np.ascontiguousarray(T), seed_q, q, out)
+        T = np.ascontiguousarray(T)
+        F = T if self._plain else self._flange_pose(T)
+        code = kernels.warm_solve(self._kernel_params, F, T, seed_q, q, out)
         if code == kernels.NO_RESULT:
             return None, False
         return (IKResult(True, q, 'success', int(out[0]), out[1], out[2],
@@ -440,11 +442,12 @@ class RobotModel:
         every other pose by :meth:`ik` (as the Python chain), then the kernel again.
         """
         Ts = np.ascontiguousarray(Ts)
+        Fs = Ts if self._plain else np.ascontiguousarray(self._flange_pose(Ts))
         prev = prev.copy()
         limit = math.inf if max_step is None else float(max_step)
         i = 0
         while i < n:
-            i = kernels.path_chain(self._kernel_params, Ts, rigid, i, prev, limit, Q, ok)
+            i = kernels.path_chain(self._kernel_params, Fs, Ts, rigid, i, prev, limit, Q, ok)
             if i < n:
                 r = self.ik(Ts[i], prev, max_step=max_step)
                 if r.success:
