@@ -41,7 +41,7 @@ needs_jit = pytest.mark.skipif(not kernels.JIT, reason='kernels not compiled (nu
 
 
 def tooled_model(name):
-    """A built-in arm with a tool and a base frame: the kernels' non-plain FK."""
+    """Build a built-in arm with a tool and a base frame: the kernels' non-plain FK."""
     m = RobotModel.builtin(name)
     return RobotModel(m.dh, m.joint_names, m.qlim, m.joint_sign, m.joint_offset,
                       make_transform([0.01, -0.02, 0.15], rpy_to_matrix(0.1, -0.2, 0.3)),
@@ -54,7 +54,7 @@ def build(name, tooled):
 
 
 # Kernel inputs and outputs, computed the same way here (compiled) and in the child (plain).
-_KERNEL_CASES = textwrap.dedent('''
+_KERNEL_CASES = textwrap.dedent("""
     import numpy as np
     from ma1400_ik.kinematics import kernels, RobotModel
     from ma1400_ik.kinematics.transforms import make_transform, rpy_to_matrix
@@ -88,10 +88,9 @@ _KERNEL_CASES = textwrap.dedent('''
         Qp, ok = np.full((n, 6), np.nan), np.zeros(n, dtype=bool)
         prev = seeds[0].copy()
         Fs = np.ascontiguousarray(model._flange_pose(Ts))
-        stop = kernels.path_chain(prm, Fs, Ts, np.ones(n, dtype=bool), 0, prev, np.inf, Qp,
-                                  ok)
+        stop = kernels.path_chain(prm, Fs, Ts, 0, prev, np.inf, Qp, ok)
         return np.array(rows), Qp, ok, stop
-''')
+""")
 
 
 def _kernel_outputs(model, n, seed):
@@ -104,7 +103,7 @@ def _kernel_outputs(model, n, seed):
 @pytest.mark.parametrize('tooled', [False, True], ids=['plain', 'tool_and_base'])
 def test_compiled_kernels_match_plain_python(tmp_path, tooled):
     out = tmp_path / 'plain.npz'
-    child = _KERNEL_CASES + textwrap.dedent('''
+    child = _KERNEL_CASES + textwrap.dedent("""
         import sys
         sys.path.insert(0, %r)
         from test_kernels import build
@@ -115,7 +114,7 @@ def test_compiled_kernels_match_plain_python(tmp_path, tooled):
             result[name + '_rows'], result[name + '_Q'] = rows, Qp
             result[name + '_ok'], result[name + '_stop'] = ok, stop
         np.savez(%r, **result)
-    ''') % (os.path.dirname(os.path.abspath(__file__)), ARMS, tooled, str(out))
+    """) % (os.path.dirname(os.path.abspath(__file__)), ARMS, tooled, str(out))
     env = dict(os.environ, MA1400_IK_NO_JIT='1', PYTHONPATH=os.pathsep.join(
         [PACKAGE_ROOT, os.environ.get('PYTHONPATH', '')]))
     subprocess.run([sys.executable, '-c', child], env=env, check=True, timeout=600)
@@ -123,7 +122,8 @@ def test_compiled_kernels_match_plain_python(tmp_path, tooled):
     for name in ARMS:
         rows, Qp, ok, stop = _kernel_outputs(build(name, tooled), 150, 7)
         # The codes (warm_solve's, the certificate's, is_rigid's) must be identical.
-        np.testing.assert_array_equal(rows[:, CODE_COLUMNS], plain[name + '_rows'][:, CODE_COLUMNS])
+        np.testing.assert_array_equal(rows[:, CODE_COLUMNS],
+                                      plain[name + '_rows'][:, CODE_COLUMNS])
         values = [c for c in range(rows.shape[1]) if c not in SLOPE_COLUMNS]
         np.testing.assert_allclose(rows[:, values], plain[name + '_rows'][:, values], rtol=0.0,
                                    atol=AGREE_TOL)
@@ -136,8 +136,8 @@ def test_compiled_kernels_match_plain_python(tmp_path, tooled):
 
 
 def _same_result(a, b):
-    assert (a.success, a.status, a.message, a.iterations) == (b.success, b.status, b.message,
-                                                               b.iterations)
+    assert ((a.success, a.status, a.message, a.iterations)
+            == (b.success, b.status, b.message, b.iterations))
     assert (a.branch == b.branch)
     if a.success:
         np.testing.assert_allclose(a.q, b.q, rtol=0.0, atol=AGREE_TOL)
@@ -210,7 +210,7 @@ def test_warm_up_returns_and_the_switch_is_named():
     assert kernels.main(['--bogus']) == 2
 
 
-_CACHE_PROBE = textwrap.dedent('''
+_CACHE_PROBE = textwrap.dedent("""
     import numba
     import numpy as np
     from ma1400_ik.kinematics import kernels
@@ -220,7 +220,7 @@ _CACHE_PROBE = textwrap.dedent('''
     stats = kernels.is_rigid.stats
     print(numba.config.CACHE_DIR, sum(stats.cache_hits.values()),
           sum(stats.cache_misses.values()))
-''')
+""")
 
 
 @needs_jit

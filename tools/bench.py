@@ -84,7 +84,7 @@ def path_rate(model, repeats=3):
 
 
 def core(model, n):
-    """The warm-path figures of the A/B runs: dict of warm median/p99 (us) and path rate."""
+    """Measure the A/B figures: dict of warm median/p99 (us) and the ik_path rate."""
     Q, Ts, seeds = targets(model, n)
     model.ik(Ts[0], seeds[0])
     warm = per_call(lambda i: model.ik(Ts[i], seeds[i]), range(n))
@@ -194,7 +194,7 @@ def _dh_frames(model, theta):
 
 def poe_of(model):
     """
-    The product-of-exponentials model of the DH chain (the IK-Geo packages' input).
+    Express the DH chain as a product of exponentials (the IK-Geo packages' input).
 
     :return: (h (3, 6) axis directions, p (3, 7) offsets base -> J1 -> ... -> flange), both at
         DH angles 0, and the flange frame there (4, 4).
@@ -215,7 +215,7 @@ def _peer_counts(model, sols_theta, F_target):
 
 
 def compare_ikgeo(model, Ts, counts, every):
-    """The two IK-Geo packages on the same flange poses: solution counts and time per pose."""
+    """Run the two IK-Geo packages on the same flange poses: solution counts, time per pose."""
     h, p, F0 = poe_of(model)
     Fs = [model._flange_pose(T) for T in Ts]
     try:
@@ -383,8 +383,8 @@ def main(argv=None):
     print('ma1400_ik benchmark: one process, this machine (shared: quote medians and ratios)')
     for name in args.robots:
         goal_rows(name, bench_arm(name, args.poses))
-    print('\n  not measured here: the batch ik_all and the trap-pose worst case (the '
-          'enumeration\'s work), the node rows (tools/bench_node.py)')
+    print('\n  not measured here: the batch ik_all and the trap-pose worst case (the work of '
+          'the enumeration), the node rows (tools/bench_node.py)')
     return 0
 
 

@@ -1,6 +1,8 @@
 """
-Compiled kernels of the warm path: one branch's f_b, the warm local solve, the angles of a
-root, the FK residual, the warm certificate and the ``ik_path`` chain.
+Compiled kernels of the warm path and of the ``ik_path`` chain (numba, from this source).
+
+The kernels: one branch's f_b and its slope, the warm local solve, the angles of a root, the
+FK residual, the rigid-pose check, the warm certificate and the pose-by-pose chain.
 
 Each kernel is a plain loop over floats and flat float64 arrays, compiled by numba
 (``@njit(cache=True)``) when numba is installed. With ``MA1400_IK_NO_JIT=1`` in the
@@ -265,8 +267,9 @@ def local_solve(params, P, t6, shoulder, elbow, max_iterations):
 @_kernel
 def locally_unique(params, P, t6, shoulder, elbow, K, step, slope):
     """
-    The warm certificate: no other solution within ``step`` of the seed (see
-    ``RobotModel._locally_unique`` for the three tests and their bounds).
+    Certify that no other solution lies within ``step`` (rad) of the seed.
+
+    The three tests and their bounds are ``RobotModel._locally_unique``'s.
 
     :return: bool.
     """
@@ -317,8 +320,9 @@ def _mat4_mul(A, ia, B, ib, C):
 @_kernel
 def flange_floats(params, F, P):
     """
-    Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4)
-    (``offset_wrist.pose_floats``).
+    Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4).
+
+    The 12 floats of ``offset_wrist.pose_floats``.
     """
     d6 = params[_I_D6]
     for r in range(3):
@@ -331,8 +335,10 @@ def flange_floats(params, F, P):
 @_kernel
 def fk_residual(params, q, T):
     """
-    FK residual of ``q`` (6,) against ``T`` (4, 4): (position error (m), orientation error
-    (rad)), the angle of ``R_fk^T R_T`` (``model._residual``).
+    Compute the FK residual of ``q`` (6,) against the tool pose ``T`` (4, 4).
+
+    :return: (position error (m), orientation error (rad): the angle of ``R_fk^T R_T``), as
+        ``RobotModel._residual``.
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px = py = pz = 0.0
@@ -384,8 +390,9 @@ def fk_residual(params, q, T):
 @_kernel
 def is_rigid(T):
     """
-    Tell whether ``transforms.rigid_problem(T)`` is None (the same tests, tolerance and
-    arithmetic), for a (4, 4) float64 ``T``; the caller asks ``rigid_problem`` for the reason.
+    Tell whether ``transforms.rigid_problem(T)`` is None, for a (4, 4) float64 ``T``.
+
+    The same tests, tolerance and arithmetic; the caller asks ``rigid_problem`` for the reason.
     """
     for r in range(4):
         for c in range(4):
@@ -419,7 +426,7 @@ def is_rigid(T):
 @_kernel
 def warm_solve(params, F, T, seed, q, out):
     """
-    The warm start of ``RobotModel._ik_local``: follow the seed's branch to the nearest root.
+    Warm-start like ``RobotModel._ik_local``: follow the seed's branch to the nearest root.
 
     :param F: ndarray (4, 4), the flange pose of ``T`` (``RobotModel._flange_pose``; numpy
         makes it, so the kernels see the very floats the Python path sees).
@@ -470,7 +477,7 @@ def warm_solve(params, F, T, seed, q, out):
 
 
 @_kernel
-def path_chain(params, Fs, Ts, rigid, start, prev, max_step, Q, ok):
+def path_chain(params, Fs, Ts, start, prev, max_step, Q, ok):
     """
     Run the ``ik_path`` chain from pose ``start`` while every pose is certified warm.
 
@@ -481,7 +488,6 @@ def path_chain(params, Fs, Ts, rigid, start, prev, max_step, Q, ok):
     decide: the chain stops there.
 
     :param Fs: ndarray (N, 4, 4), the flange poses of ``Ts`` (N, 4, 4).
-    :param rigid: bool ndarray (N,), ``rigid_mask(Ts)``.
     :param Q: ndarray (N, 6), ``ok``: bool ndarray (N,), filled in.
     :return: the index of the first pose the caller must solve with ``ik()`` (N when none).
     """
@@ -490,7 +496,7 @@ def path_chain(params, Fs, Ts, rigid, start, prev, max_step, Q, ok):
     out = np.empty(4)
     i = start
     while i < n:
-        if rigid[i]:
+        if is_rigid(Ts[i]):
             code = warm_solve(params, Fs[i], Ts[i], prev, q, out)
             if code != CERTIFIED:
                 return i
@@ -552,4 +558,3 @@ def main(argv=None):
           'cache: %s' % (os.path.dirname(os.path.abspath(__file__)), time.perf_counter() - t,
                          cache))
     return 0
-

@@ -286,9 +286,9 @@ class RobotModel:
         ok = np.zeros(Ts.shape[0], dtype=bool)
         _check_max_step(max_step)
         n = 0 if _not_finite(prev) else Ts.shape[0]
-        rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
         if kernels.ENABLED and not self.geometry.spherical:
-            return self._ik_path_kernel(Ts, prev, rigid, n, max_step, Q, ok)
+            return self._ik_path_kernel(Ts, prev, n, max_step, Q, ok)
+        rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
         i, block, rate = 0, _BLOCK_MIN, 0.0
         while i < n:
             # Many poses at once where the path is smooth (see _path_block); the answers are
@@ -436,10 +436,12 @@ class RobotModel:
                          'Solved by a warm start from the seed.', None),
                 code == kernels.CERTIFIED)
 
-    def _ik_path_kernel(self, Ts, prev, rigid, n, max_step, Q, ok):
+    def _ik_path_kernel(self, Ts, prev, n, max_step, Q, ok):
         """
-        :meth:`ik_path`'s chain by ``kernels.path_chain``: certified warm poses in the kernel,
-        every other pose by :meth:`ik` (as the Python chain), then the kernel again.
+        Run :meth:`ik_path`'s chain by ``kernels.path_chain``.
+
+        Certified warm poses in the kernel, every other pose by :meth:`ik` (as the Python
+        chain does), then the kernel again from the next pose.
         """
         Ts = np.ascontiguousarray(Ts)
         Fs = Ts if self._plain else np.ascontiguousarray(self._flange_pose(Ts))
@@ -447,7 +449,7 @@ class RobotModel:
         limit = math.inf if max_step is None else float(max_step)
         i = 0
         while i < n:
-            i = kernels.path_chain(self._kernel_params, Fs, Ts, rigid, i, prev, limit, Q, ok)
+            i = kernels.path_chain(self._kernel_params, Fs, Ts, i, prev, limit, Q, ok)
             if i < n:
                 r = self.ik(Ts[i], prev, max_step=max_step)
                 if r.success:
