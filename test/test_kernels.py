@@ -272,3 +272,24 @@ def _check_read_only_cache(tmp_path):
     assert (int(hits2), int(misses2)) == (1, 0)          # loaded from it
     assert any(f.endswith('.nbi') for _, _, files in os.walk(expected) for f in files)
     assert not any('__pycache__' in dirs for _, dirs, _ in os.walk(ro))
+
+
+@needs_jit
+def test_warm_up_compiles_what_the_first_solves_use():
+    model = RobotModel.builtin('ma1400')
+    kernels.warm_up(model)
+    dispatchers = [v for v in vars(kernels).values() if hasattr(v, 'signatures')]
+    before = {d.__name__: len(d.signatures) for d in dispatchers}
+    rng = np.random.default_rng(3)
+    q = random_q_within_limits(model, rng, 8)
+    Ts = model.fk(q)
+    frozen = Ts[0].copy()
+    frozen.flags.writeable = False
+    seeds = np.stack([q + 0.01, q], axis=-1)[..., 0]                   # strided rows
+    for T, seed in ((Ts[1], q[1] + 0.01), (np.asfortranarray(Ts[2]), q[2]), (frozen, q[0]),
+                    (Ts[3], seeds[3]), (Ts[4].tolist(), (q[4] + 0.02).tolist())):
+        assert model.ik(T, seed).success
+    model.ik_path(Ts, q[0])
+    model.ik_path(np.asfortranarray(Ts), q[0], max_step=0.5)
+    after = {d.__name__: len(d.signatures) for d in dispatchers}
+    assert after == before

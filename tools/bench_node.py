@@ -11,6 +11,8 @@ benchmark starts it so).
 import argparse
 import os
 import random
+import signal
+import subprocess
 import sys
 import time
 
@@ -74,9 +76,8 @@ def measure(label, cmd, Ts, runs, service_calls, model):
     node = NodeUnderTest(command=cmd, client_name='bench_client', service=service_calls > 0)
     results = []
     if service_calls:
-        print('  %-10s start to ready: %.2f s (process start to its solve_ik service seen by '
-              'the client; numba kernels from the warm cache)'
-              % (label, time.perf_counter() - t), flush=True)
+        print('  %-10s process start to its solve_ik service seen by this client: %.2f s '
+              '(with DDS discovery)' % (label, time.perf_counter() - t), flush=True)
     try:
         s = node.streamer(Ts, depth=10)
         # Warm-up (seeds the node); then the stream continues along the seam without a jump.
@@ -107,6 +108,32 @@ def measure(label, cmd, Ts, runs, service_calls, model):
     return results, calls
 
 
+def start_to_ready(cmd, runs=3):
+    """
+    Start the node ``runs`` times; return the seconds from process start to its 'ready' log.
+
+    The node logs 'ready' once its interfaces exist and its numba kernels are loaded.
+    """
+    times = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        try:
+            for line in proc.stderr:
+                if 'ready:' in line:
+                    times.append(time.perf_counter() - t)
+                    break
+        finally:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.communicate(timeout=15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+    return times
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description='ma1400_ik node benchmark')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
@@ -123,10 +150,15 @@ def main(argv=None):
     Ts = seam_targets(model)
     runs = [(1000.0, args.fast_seconds), (250.0, args.slow_seconds)]
     print('node benchmark: round trip over DDS on this machine (client in its own process)')
+    node_cmd = [find_executable(), '--ros-args', '--params-file', config]
+    ready = start_to_ready(node_cmd)
+    print('  ik_node    start to ready (process start to its "ready" log, numba kernels loaded '
+          'from the warm cache): median %.2f s of %d starts (%s s)'
+          % (float(np.median(ready)) if ready else float('nan'), len(ready),
+             ', '.join('%.2f' % r for r in ready)), flush=True)
     echo, _ = measure('echo node', [sys.executable, os.path.abspath(__file__), '--echo'],
                       Ts, runs, 0, model)
-    ours, calls = measure('ik_node', [find_executable(), '--ros-args', '--params-file', config],
-                          Ts, runs, args.service_calls, model)
+    ours, calls = measure('ik_node', node_cmd, Ts, runs, args.service_calls, model)
     for (rate, _, _, _, rtt_e), (_, _, sent, got, rtt_o) in zip(echo, ours):
         print("  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node's"
               % (rate, np.percentile(rtt_o, 50) / np.percentile(rtt_e, 50)))

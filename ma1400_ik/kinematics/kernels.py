@@ -437,13 +437,17 @@ def warm_solve(params, F, T, seed, q, out):
     :return: NO_RESULT, VERIFIED (FK-verified, within limits, not certified nearest) or
         CERTIFIED (also proven the nearest solution, see ``locally_unique``).
     """
+    return _warm_solve(params, F, T, seed, q, out, np.empty(6), np.empty(12))
+
+
+@_kernel
+def _warm_solve(params, F, T, seed, q, out, theta, P):
+    """:func:`warm_solve` with its scratch arrays ``theta`` (6,) and ``P`` (12,) given."""
     if params[_I_SPHERICAL] != 0.0:
         return NO_RESULT
-    theta = np.empty(6)
     for j in range(6):
         theta[j] = params[_I_SIGN + j] * seed[j] + params[_I_SHIFT + j]
     shoulder, elbow = arm_branch(params, theta[1], theta[2])
-    P = np.empty(12)
     flange_floats(params, F, P)
     t6, f, iterations, slope = local_solve(params, P, theta[5], shoulder, elbow,
                                            _LOCAL_ITERATIONS)
@@ -492,12 +496,11 @@ def path_chain(params, Fs, Ts, start, prev, max_step, Q, ok):
     :return: the index of the first pose the caller must solve with ``ik()`` (N when none).
     """
     n = Ts.shape[0]
-    q = np.empty(6)
-    out = np.empty(4)
+    q, out, theta, P = np.empty(6), np.empty(4), np.empty(6), np.empty(12)
     i = start
     while i < n:
         if is_rigid(Ts[i]):
-            code = warm_solve(params, Fs[i], Ts[i], prev, q, out)
+            code = _warm_solve(params, Fs[i], Ts[i], prev, q, out, theta, P)
             if code != CERTIFIED:
                 return i
             if out[3] <= max_step:
@@ -531,6 +534,7 @@ def warm_up(model=None):
     frozen.flags.writeable = False
     for pose in (T, np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 0], frozen):
         model.ik(pose, q + 0.01)
+    model.ik(T, np.stack([q + 0.01, q], axis=-1)[:, 0])          # a strided seed (a view)
     Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
     model.ik_path(Ts, q)
     P = np.empty(12)

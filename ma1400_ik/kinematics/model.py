@@ -432,7 +432,8 @@ class RobotModel:
         code = kernels.warm_solve(self._kernel_params, F, T, seed_q, q, out)
         if code == kernels.NO_RESULT:
             return None, False
-        return (IKResult(True, q, 'success', int(out[0]), out[1], out[2],
+        iterations, pe, oe, _ = out.tolist()
+        return (IKResult(True, q, 'success', int(iterations), pe, oe,
                          'Solved by a warm start from the seed.', None),
                 code == kernels.CERTIFIED)
 
