@@ -254,27 +254,27 @@ def compare_ikgeo(model, Ts, counts, every):
     targets_Rt = [((F @ X)[:3, :3].tolist(), (F @ X)[:3, 3].tolist()) for F in Fs[:n]]
     panics = []
 
-    def solve(i):
+    def guarded(R, t):
         try:
-            return robot.get_ik(*targets_Rt[i])
+            return robot.get_ik(R, t)
         except (KeyboardInterrupt, SystemExit):
             raise
         except BaseException as e:       # a Rust panic is a BaseException (pyo3)
             panics.append(type(e).__name__)
             return []
 
-    res = per_call(solve, range(n), passes=1)
+    res = per_call(lambda i: guarded(*targets_Rt[i]), range(n), passes=1)
     # Its own FK, to tell a convention mismatch of h, p from a solver that finds nothing.
     thetas = model.q_to_theta(np.zeros((5, 6)) + np.linspace(-0.5, 0.5, 5)[:, None])
-    own = sum(len(robot.get_ik(*robot.forward_kinematics(th.tolist()))) for th in thetas)
+    own = sum(len(guarded(*robot.forward_kinematics(th.tolist()))) for th in thetas)
     R1, t1 = robot.forward_kinematics(thetas[0].tolist())
     fk_gap = float(np.max(np.abs(_dh_frames(model, thetas[0])[6] @ X - np.block(
         [[np.array(R1), np.array(t1)[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))))
     found = [_peer_counts(model, [q for q, _ in s], Fs[i]) for i, s in enumerate(res[2])]
     ls = sum(bool(flag) for s in res[2] for _, flag in s)
     row('ik-geo Robot.two_parallel get_ik', res[0], res[1],
-        '%d solutions on %d poses (%d exact by our FK, %d flagged least-squares; it panicked '
-        'on %d poses), ours %d; %d on 5 poses of its own FK (its FK differs from ours by '
+        '%d solutions on %d poses (%d exact by our FK, %d flagged least-squares; %d Rust '
+        'panics in all), ours %d; %d on 5 poses of its own FK (its FK differs from ours by '
         '%.2g); one pass; ours is %.4fx its median'
         % (sum(f[0] for f in found), n, sum(f[1] for f in found), ls, len(panics),
            int(counts[:n].sum()), own, fk_gap, every[0] / res[0]))
