@@ -272,6 +272,16 @@ def _check_read_only_cache(tmp_path):
     assert (int(hits2), int(misses2)) == (1, 0)          # loaded from it
     assert any(f.endswith('.nbi') for _, _, files in os.walk(expected) for f in files)
     assert not any('__pycache__' in dirs for _, dirs, _ in os.walk(ro))
+    # No writable cache anywhere: the kernels still compile and run, with a warning.
+    locked = tmp_path / 'locked_home'
+    locked.mkdir(mode=0o555)
+    env.update(XDG_CACHE_HOME=str(locked), HOME=str(locked))
+    r = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600,
+                       cwd=str(cache_home))
+    assert r.returncode == 0, r.stderr
+    assert 'no writable numba cache' in r.stderr
+    assert r.stdout.split()[1] == '0'                  # compiled, not loaded
+    assert not os.listdir(locked)
 
 
 @needs_jit

@@ -26,6 +26,7 @@ import math
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -74,9 +75,14 @@ if JIT:
 
 def _kernel(fn):
     """Compile ``fn`` with numba (nopython, cached on disk), or return it as it is."""
-    if JIT:
+    if not JIT:
+        return fn
+    try:
         return numba.njit(cache=True, nogil=True)(fn)
-    return fn
+    except RuntimeError as e:      # no writable cache directory at all: compile every start
+        warnings.warn('ma1400_ik kernels: no writable numba cache (%s); they compile at each '
+                      'start. Set NUMBA_CACHE_DIR to a writable directory.' % e)
+        return numba.njit(cache=False, nogil=True)(fn)
 
 
 def py_func(kernel):
@@ -385,6 +391,15 @@ def fk_residual(params, q, T):
              + r02 * t02 + r12 * t12 + r22 * t22)
     sin_angle = 0.5 * math.sqrt((d21 - d12) ** 2 + (d02 - d20) ** 2 + (d10 - d01) ** 2)
     return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
+
+
+@_kernel
+def all_finite(x):
+    """Tell whether every entry of the 1-D float64 array ``x`` is finite."""
+    for v in x:
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 @_kernel

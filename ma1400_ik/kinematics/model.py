@@ -715,7 +715,9 @@ def _check_max_step(max_step):
 
 
 def _not_finite(q):
-    """Tell whether a (6,) array holds a NaN or an infinity (plain Python: runs per solve)."""
+    """Tell whether a (6,) array holds a NaN or an infinity (runs per solve)."""
+    if kernels.ENABLED:
+        return not kernels.all_finite(q)
     return not all(math.isfinite(v) for v in q.tolist())
 
 
