@@ -18,6 +18,8 @@
   <exec_depend>ma1400_ik_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- The compiled warm path (kinematics/kernels.py); without it the same answers, slower. -->
+  <exec_depend>python3-numba</exec_depend>
   <!-- launch/ik_node.launch.py, for a full ROS install (not on PyPI here). -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
