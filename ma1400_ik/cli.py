@@ -210,7 +210,7 @@ def cmd_solve(model, args):
     scale = 180.0 / math.pi if args.deg else 1.0
     entries = []
     for q in rows:
-        pe, oe = model._residual(np.asarray(q), T)
+        pe, oe = model.residual(q, T)
         entries.append({'q': (np.asarray(q) * scale).tolist(), 'branch': model.branch_of(q),
                         'position_error': pe, 'orientation_error': oe})
     if args.json:

@@ -96,7 +96,7 @@ def test_error_function_vanishes_at_the_solution_and_is_limited(model):
     q = np.radians(CASES['case1'])
     theta = model.q_to_theta(q)
     P = offset_wrist.pose_floats(model.fk(q), model.geometry)
-    shoulder, elbow = model._arm_branch(theta.tolist())
+    shoulder, elbow = model.arm_signs(theta)
     e, _ = paper.error_deg(model.geometry, P, math.degrees(theta[5]), shoulder, elbow, 1.0)
     assert abs(e) < 1e-9
     for t6g in np.linspace(-539.0, 539.0, 50):

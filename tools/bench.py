@@ -30,6 +30,9 @@ from ma1400_ik.kinematics import RobotModel
 from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 
+# ik-geo's Rust code panics on some poses (reported in its row); keep the panic to one line.
+os.environ['RUST_BACKTRACE'] = '0'
+
 
 PASSES = 3
 #: A peer's solution counts as exact when its FK residual is below this (m and rad).
@@ -112,7 +115,7 @@ def bench_arm(name, n):
     figures['warm'] = warm[:2]
     # The floor of the warm path: the compiled kernel alone, and what ik() adds around it.
     prm, q, out = model._kernel_params, np.empty(6), np.empty(4)
-    Fs = [model._flange_pose(T) for T in Ts]
+    Fs = [model.flange_pose(T) for T in Ts]
     kern = per_call(lambda i: kernels.warm_solve(prm, Fs[i], Ts[i], seeds[i], q, out), range(n))
     row('  of which kernels.warm_solve alone', kern[0], kern[1], 'the compiled warm path')
     print('  %-44s median %9.1f us   (ik warm minus the kernel: argument checks, rigid '
@@ -147,7 +150,7 @@ def compare_rtb(model, Ts, seeds, warm, cold):
                             offset=model.dh.theta_offset[i]) for i in range(6)]
     ets = rtb.DHRobot(links).ets()
     # rtb works in DH angles: give it the flange pose and the seed's DH angles.
-    Fs = [model._flange_pose(T) for T in Ts]
+    Fs = [model.flange_pose(T) for T in Ts]
     th_seeds = model.q_to_theta(seeds)
     n = min(len(Ts), 300)
     w = per_call(lambda i: ets.ik_LM(Fs[i], q0=th_seeds[i], tol=1e-20), range(n))
@@ -168,7 +171,7 @@ def compare_ssik(model, Ts, counts, every):
         print('  (ssik not installed: no analytic all-solutions comparison)')
         return None
     arm = ssik.Manipulator.from_dh(model.dh.alpha, model.dh.a, model.dh.d)
-    Fs = [model._flange_pose(T) for T in Ts]
+    Fs = [model.flange_pose(T) for T in Ts]
     n = min(len(Ts), 200)
     res = per_call(lambda i: arm.solve(Fs[i], respect_limits=False), range(n))
     theirs = np.array([len(s) for s in res[2]])
@@ -217,7 +220,7 @@ def _peer_counts(model, sols_theta, F_target):
 def compare_ikgeo(model, Ts, counts, every):
     """Run the two IK-Geo packages on the same flange poses: solution counts, time per pose."""
     h, p, F0 = poe_of(model)
-    Fs = [model._flange_pose(T) for T in Ts]
+    Fs = [model.flange_pose(T) for T in Ts]
     try:
         import py_ikgeo_kinematics as pik
         from scipy.spatial.transform import RigidTransform

@@ -44,8 +44,7 @@ def best_of(repeats, fn):
 def node_round_trip(Ts, max_step):
     """Start the installed node, call ~/plan_path once with the seam; (seconds, response)."""
     import rclpy
-    from geometry_msgs.msg import PoseStamped
-    from ma1400_ik.demo import default_config, find_executable, pose_msg
+    from ma1400_ik.client import default_config, find_executable, pose_msg
     from ma1400_ik_interfaces.srv import PlanPath
     from rclpy.node import Node
 
@@ -63,7 +62,7 @@ def node_round_trip(Ts, max_step):
         request = PlanPath.Request(max_joint_step=max_step, free_start=True,
                                    cartesian_speed=0.1)
         request.path.header.frame_id = 'base_link'
-        request.path.poses = [pose_msg(PoseStamped, T) for T in Ts]
+        request.path.poses = [pose_msg(T) for T in Ts]
         start = time.perf_counter()
         future = srv.call_async(request)
         rclpy.spin_until_future_complete(client, future, timeout_sec=600.0)

@@ -355,6 +355,32 @@ class RobotModel:
         from .planning import plan_path
         return plan_path(self, Ts, seed, max_step, cost, weights)
 
+    def flange_pose(self, T):
+        """
+        Return the DH flange pose (in the DH base) of a tool pose in the base frame.
+
+        :param T: ndarray, shape (4, 4) or (N, 4, 4), metres. :return: the same shape.
+        """
+        return self._flange_pose(np.asarray(T, dtype=float))
+
+    def arm_signs(self, theta):
+        """
+        Return the shoulder and elbow signs (+1 front/up, -1 back/down) of DH angles.
+
+        :param theta: array-like, shape (6,), DH angles (rad). :return: (float, float).
+        """
+        return self._arm_branch([float(v) for v in theta])
+
+    def residual(self, q, T):
+        """
+        Return the FK residual of one configuration against a tool pose.
+
+        :param q: array-like, shape (6,), rad. :param T: ndarray, shape (4, 4), metres.
+        :return: (position error (m), orientation error (rad)), floats.
+        """
+        pe, oe = self._residual(np.asarray(q, dtype=float), np.asarray(T, dtype=float))
+        return float(pe), float(oe)
+
     def branch_of(self, q):
         """
         Named branch flags of a configuration.

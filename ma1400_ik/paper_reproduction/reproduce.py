@@ -47,9 +47,9 @@ def error_curve(model, case, t6g_deg):
     q = np.radians(CASES_DEG[case])
     T = model.fk(q)
     theta = model.q_to_theta(q)
-    shoulder, elbow = model._arm_branch(theta.tolist())
+    shoulder, elbow = model.arm_signs(theta)
     wrist = 1.0 if math.sin(theta[4]) >= 0.0 else -1.0
-    P = offset_wrist.pose_floats(model._flange_pose(T), model.geometry)
+    P = offset_wrist.pose_floats(model.flange_pose(T), model.geometry)
     e = np.array([paper.error_deg(model.geometry, P, t, shoulder, elbow, wrist)[0]
                   for t in t6g_deg])
     f = np.array([offset_wrist.branch_scalar(model.geometry, P, math.radians(t), shoulder,
