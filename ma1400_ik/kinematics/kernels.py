@@ -146,50 +146,11 @@ def pack_model(model, warm_radius, cert_slack, sample_extra, linear_tol, fractio
 # --------------------------------------------------------------------------------------------
 
 @_kernel
-def branch_value(params, P, t6, shoulder, elbow):
+def _branch_terms(params, P, t6, shoulder, elbow):
     """
-    ``f_b(t6)`` of branch (shoulder, elbow): ``offset_wrist.branch_scalar`` without angles.
+    Compute what ``branch_value`` and ``branch_angles`` share: f_b(t6) and its angle terms.
 
-    :param P: ndarray (12,), the flange pose floats. :return: float.
-    """
-    a5 = params[_I_A5]
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
-    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
-    rho = math.hypot(Cx, Cy)
-    wx, wy, wz = P[6], P[7], P[8]
-    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
-    if rho > 1e-300:
-        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    Px = shoulder * rho - params[_I_A1]
-    Py = params[_I_D1] - Cz
-    P2 = Px * Px + Py * Py
-    K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
-    sigma = elbow * math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
-    X = params[_I_A2] * K + params[_I_L]
-    Y = params[_I_A2] * sigma
-    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / P2
-    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / P2
-    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
-
-
-@_kernel
-def branch_slope(params, P, t6, shoulder, elbow):
-    """Forward-difference derivative of f_b at ``t6`` (step ``offset_wrist._NEWTON_H``)."""
-    f0 = branch_value(params, P, t6, shoulder, elbow)
-    return (branch_value(params, P, t6 + _NEWTON_H, shoulder, elbow) - f0) / _NEWTON_H
-
-
-@_kernel
-def branch_angles(params, P, t6, shoulder, elbow, theta):
-    """
-    ``f_b(t6)`` and the DH angles there: ``offset_wrist.branch_scalar(..., angles=True)``.
-
-    :param theta: ndarray (6,), filled with the DH angles (rad).
-    :return: (f, K); |K| <= 1 where the branch is reachable.
+    :return: (f, K, sigma, c1, s1, c23, s23, z4x, z4y, z4z, x5x, x5y, x5z).
     """
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
@@ -213,6 +174,36 @@ def branch_angles(params, P, t6, shoulder, elbow, theta):
     c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / P2
     s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / P2
     f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+    return f, K, sigma, c1, s1, c23, s23, z4x, z4y, z4z, x5x, x5y, x5z
+
+
+@_kernel
+def branch_value(params, P, t6, shoulder, elbow):
+    """
+    ``f_b(t6)`` of branch (shoulder, elbow): ``offset_wrist.branch_scalar`` without angles.
+
+    :param P: ndarray (12,), the flange pose floats. :return: float.
+    """
+    return _branch_terms(params, P, t6, shoulder, elbow)[0]
+
+
+@_kernel
+def branch_slope(params, P, t6, shoulder, elbow):
+    """Forward-difference derivative of f_b at ``t6`` (step ``offset_wrist._NEWTON_H``)."""
+    f0 = branch_value(params, P, t6, shoulder, elbow)
+    return (branch_value(params, P, t6 + _NEWTON_H, shoulder, elbow) - f0) / _NEWTON_H
+
+
+@_kernel
+def branch_angles(params, P, t6, shoulder, elbow, theta):
+    """
+    ``f_b(t6)`` and the DH angles there: ``offset_wrist.branch_scalar(..., angles=True)``.
+
+    :param theta: ndarray (6,), filled with the DH angles (rad).
+    :return: (f, K); |K| <= 1 where the branch is reachable.
+    """
+    (f, K, sigma, c1, s1, c23, s23, z4x, z4y, z4z, x5x, x5y,
+     x5z) = _branch_terms(params, P, t6, shoulder, elbow)
     theta3 = math.atan2(sigma, min(max(K, -1.0), 1.0)) - params[_I_BETA]
     theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
     c4, s4 = math.cos(theta4), math.sin(theta4)

@@ -534,6 +534,19 @@ def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
     if lo.size == 0:
         return lo, shoulder, elbow
     fhi = branch_eval(geom, pose, hi, shoulder, elbow, angles=False)
+    x = _illinois(lambda t: branch_eval(geom, pose, t, shoulder, elbow, angles=False),
+                  lo, hi, flo, fhi, iterations)
+    return x, shoulder, elbow
+
+
+def _illinois(evaluate, lo, hi, flo, fhi, iterations):
+    """
+    Close many brackets [lo, hi] of one function at once by the Illinois method.
+
+    :param evaluate: callable(ndarray t) -> ndarray of the function's values.
+    :param flo, fhi: its values at ``lo`` and ``hi`` (opposite signs).
+    :return: ndarray, the last points tried (the roots to ``_F_TOL`` or to rounding).
+    """
     side = np.zeros(lo.shape)
     x = 0.5 * (lo + hi)
     for _ in range(iterations):
@@ -541,7 +554,7 @@ def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
         x = np.where(denom != 0.0, (lo * fhi - hi * flo) / np.where(denom != 0.0, denom, 1.0),
                      0.5 * (lo + hi))
         x = np.where((x > lo) & (x < hi), x, 0.5 * (lo + hi))
-        fx = branch_eval(geom, pose, x, shoulder, elbow, angles=False)
+        fx = evaluate(x)
         same = fx * flo > 0.0
         lo, flo = np.where(same, x, lo), np.where(same, fx, flo)
         hi, fhi = np.where(same, hi, x), np.where(same, fhi, fx)
@@ -550,7 +563,7 @@ def _bisect_all(geom, pose, lo, hi, flo, shoulder, elbow, iterations=80):
         side = np.where(same, 1.0, -1.0)
         if np.all((np.abs(fx) <= _F_TOL) | (hi - lo <= 4e-16 * np.maximum(1.0, np.abs(lo)))):
             break
-    return x, shoulder, elbow
+    return x
 
 
 def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401):
@@ -814,23 +827,11 @@ def _scan_axis(geom, pose, lo, hi):
     if row.size == 0:
         return np.zeros((0, 6)), np.zeros((0, 2))
     root, elbow = roots[row, 0], elbows[row, 0]
-    side = np.zeros(a.shape)
-    x = a
-    for _ in range(_AXIS_ITERATIONS):
-        denom = fb - fa
-        x = np.where(denom != 0.0, (a * fb - b * fa) / np.where(denom != 0.0, denom, 1.0),
-                     0.5 * (a + b))
-        x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
-        fx = _axis_values(geom, pose, x, root, elbow, lo, hi)[0]
-        fx = np.where(np.isfinite(fx), fx, 0.0)
-        same = fx * fa > 0.0
-        a, fa = np.where(same, x, a), np.where(same, fx, fa)
-        b, fb = np.where(same, b, x), np.where(same, fb, fx)
-        fb = np.where(same & (side > 0), 0.5 * fb, fb)
-        fa = np.where(~same & (side < 0), 0.5 * fa, fa)
-        side = np.where(same, 1.0, -1.0)
-        if np.all((np.abs(fx) <= _F_TOL) | (b - a <= 4e-16 * np.maximum(1.0, np.abs(a)))):
-            break
+
+    def evaluate(t):
+        fx = _axis_values(geom, pose, t, root, elbow, lo, hi)[0]
+        return np.where(np.isfinite(fx), fx, 0.0)
+    x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
     f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
     good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
     if not good.any():
