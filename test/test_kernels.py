@@ -256,6 +256,14 @@ def _check_read_only_cache(tmp_path):
         if setpriv is None:
             pytest.skip('running as root without setpriv: cannot make a read-only package')
         command = [setpriv, '--reuid=65534', '--regid=65534', '--clear-groups'] + command
+        # nobody must be able to run this interpreter and its numba: a checkout under a
+        # private directory (mktemp -d makes mode 700) hides them, and then nothing here can
+        # make the package read-only for the probe.
+        reach = subprocess.run(command[:-2] + ['-c', 'import numba, numpy'],
+                               capture_output=True, text=True, timeout=120, cwd='/')
+        if reach.returncode != 0:
+            pytest.skip('as root, the probe runs as nobody, who cannot read this venv (%s)'
+                        % (reach.stderr.strip().splitlines() or ['?'])[-1])
     env = {k: v for k, v in os.environ.items() if k != 'NUMBA_CACHE_DIR'}
     env.update(PYTHONPATH=str(ro), XDG_CACHE_HOME=str(cache_home), HOME=str(cache_home),
                PYTHONDONTWRITEBYTECODE='1')
