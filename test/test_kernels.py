@@ -25,6 +25,10 @@ import pytest
 
 #: Compiled and uncompiled kernels, and kernel and Python paths, agree to this (rad, m).
 AGREE_TOL = 1e-12
+#: Answers found by enumeration agree to this (rad): both polish each root until
+#: |f_b| <= 1e-14, so where a root is ill-conditioned in q two evaluation orders stop up
+#: to ~1e-11 rad apart (measured: 1.2e-11 over 4000 poses); both are FK-verified.
+ENUM_AGREE_TOL = 1e-10
 #: The directory holding the ma1400_ik package this process imports.
 PACKAGE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(
     kernels.__file__))))
@@ -140,7 +144,8 @@ def _same_result(a, b):
             == (b.success, b.status, b.message, b.iterations))
     assert (a.branch == b.branch)
     if a.success:
-        np.testing.assert_allclose(a.q, b.q, rtol=0.0, atol=AGREE_TOL)
+        tol = ENUM_AGREE_TOL if a.message.startswith('Solved by enumerating') else AGREE_TOL
+        np.testing.assert_allclose(a.q, b.q, rtol=0.0, atol=tol)
         assert abs(a.position_error - b.position_error) <= AGREE_TOL
         assert abs(a.orientation_error - b.orientation_error) <= AGREE_TOL
 

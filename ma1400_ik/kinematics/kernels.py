@@ -538,10 +538,14 @@ def warm_up(model=None):
     # The layouts a caller's pose may come in: C, Fortran, a strided view, read-only.
     frozen = T.copy()
     frozen.flags.writeable = False
+    Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
     for pose in (T, np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 0], frozen):
         model.ik(pose, q + 0.01)
+        model.ik(pose)                                  # cold: the compiled enumeration
+        model.ik_all(pose)
+        model.ik_all(pose, q, within_limits=False)
+    model.ik_all_many(Ts)
     model.ik(T, np.stack([q + 0.01, q], axis=-1)[:, 0])          # a strided seed (a view)
-    Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
     model.ik_path(Ts, q)
     P = np.empty(12)
     flange_floats(model._kernel_params, model._flange_pose(T), P)

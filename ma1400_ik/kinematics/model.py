@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from . import kernels, offset_wrist, paper
+from . import enumeration, kernels, offset_wrist, paper
 from .config import parameters_from_yaml
 from .dh import DHTable
 from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
@@ -46,6 +46,8 @@ _SAMPLE_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
 _LINEAR_TOL = 0.5
 #: ik_path solves blocks of this many poses at once, doubling while the path stays smooth.
 _BLOCK_MIN, _BLOCK_MAX = 8, 256
+#: ik_all_many's first output buffer holds this many rows per pose (it grows when full).
+_MANY_ROWS_PER_POSE = 8
 
 # The family the solver supports: alpha in degrees, and the entries that must be zero.
 _ALPHA_DEG = (-90.0, 0.0, -90.0, 90.0, -90.0, 0.0)
@@ -209,7 +211,23 @@ class RobotModel:
         """
         T = _pose('T', T)
         ref = self.home if seed is None else _seed(seed)
-        if rigid_problem(T) is not None or _not_finite(ref):
+        if kernels.ENABLED:
+            T = np.ascontiguousarray(T)
+            ref = np.ascontiguousarray(ref)
+            if not kernels.is_rigid(T) or _not_finite(ref):
+                return np.zeros((0, 6))
+            F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
+            rows = 64
+            while True:
+                Q = np.empty((rows, 6))
+                n = enumeration.ik_all(self._kernel_params, F, T, ref, within_limits, Q,
+                                       DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+                if n != enumeration.FULL:
+                    break
+                rows *= 4
+            if n >= 0:
+                return Q[:n]
+        elif rigid_problem(T) is not None or _not_finite(ref):
             return np.zeros((0, 6))
         Q = self._verified_solutions(T)[0]
         if within_limits:
@@ -218,6 +236,54 @@ class RobotModel:
         else:
             dist = np.max(np.abs(_wrap(Q - ref)), axis=-1)
         return Q[np.argsort(dist, kind='stable')]
+
+    def ik_all_many(self, Ts, seed=None, within_limits=True):
+        """
+        :meth:`ik_all` of many poses in one call, for reachability studies.
+
+        :param Ts: array-like, shape (N, 4, 4), tool poses (m).
+        :param seed: array-like, shape (6,), rad, or None (``home``): each pose's rows are
+            ordered by their distance from it, as :meth:`ik_all` orders them.
+        :param within_limits: as :meth:`ik_all`.
+        :return: (Q, counts): ndarray (M, 6) of every pose's rows, pose by pose (rad), and
+            int ndarray (N,) of each pose's row count; ``np.split(Q, np.cumsum(counts)[:-1])``
+            gives ``[ik_all(T, seed, within_limits) for T in Ts]``.
+        """
+        Ts = np.asarray(Ts, dtype=float)
+        if Ts.ndim != 3 or Ts.shape[1:] != (4, 4):
+            raise ValueError('Ts must have shape (N, 4, 4), got %s' % (Ts.shape,))
+        ref = self.home if seed is None else _seed(seed)
+        N = Ts.shape[0]
+        if N == 0 or _not_finite(ref):
+            return np.zeros((0, 6)), np.zeros(N, dtype=np.int64)
+        if not kernels.ENABLED:
+            rows = [self.ik_all(T, ref, within_limits) for T in Ts]
+            return (np.concatenate(rows), np.array([r.shape[0] for r in rows], dtype=np.int64))
+        Ts, ref = np.ascontiguousarray(Ts), np.ascontiguousarray(ref)
+        Fs = Ts if self._plain else np.ascontiguousarray(self._flange_pose(Ts))
+        counts = np.zeros(N, dtype=np.int64)
+        Q = np.empty((_MANY_ROWS_PER_POSE * N + 64, 6))
+        index = np.empty(Q.shape[0], dtype=np.int64)
+        start, n = 0, 0
+        while True:
+            start, n = enumeration.ik_all_batch(
+                self._kernel_params, Fs, Ts, start, ref, within_limits, Q, index, n, counts,
+                DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+            if start == N:
+                break
+            Q = np.concatenate([Q, np.empty_like(Q)])          # full: grow and go on
+            index = np.concatenate([index, np.empty_like(index)])
+        Q, index = Q[:n], index[:n]
+        handoff = np.flatnonzero(counts == enumeration.HANDOFF)
+        if handoff.size:
+            # Poses the compiled enumeration leaves to offset_wrist: solved one by one and
+            # put back in pose order.
+            extra = [self.ik_all(Ts[i], ref, within_limits) for i in handoff]
+            counts[handoff] = [e.shape[0] for e in extra]
+            Q = np.concatenate([Q] + extra)
+            index = np.concatenate([index, np.repeat(handoff, counts[handoff])])
+            Q = Q[np.argsort(index, kind='stable')]
+        return Q, counts
 
     def ik(self, T, seed=None, method='robust', max_step=None):
         """
@@ -401,6 +467,20 @@ class RobotModel:
 
     def _verified_solutions(self, T):
         """All distinct solutions (wrapped q), FK-verified; plus branches and residuals."""
+        if kernels.ENABLED:
+            T = np.ascontiguousarray(T)
+            F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
+            cap = enumeration.CAP_ROWS
+            Q, branches, pe, oe = np.empty((cap, 6)), np.empty((cap, 2)), np.empty(cap), \
+                np.empty(cap)
+            n = enumeration.verified_solutions(self._kernel_params, F, T, Q, branches, pe, oe,
+                                               DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+            if n >= 0:
+                return Q[:n], branches[:n], pe[:n], oe[:n]
+        return self._verified_solutions_python(T)
+
+    def _verified_solutions_python(self, T):
+        """:meth:`_verified_solutions` by ``offset_wrist.solve_all`` (every pose)."""
         theta, branches = offset_wrist.solve_all(self.geometry, self._flange_pose(T))
         if theta.shape[0] == 0:
             empty = np.zeros(0)
@@ -467,6 +547,15 @@ class RobotModel:
 
     def _windings_within_limits(self, Q):
         """Every 2 pi representative of each row of Q that lies within the limits."""
+        if kernels.ENABLED:
+            rows = 8 * Q.shape[0] + 8
+            while True:
+                out = np.empty((rows, 6))
+                n = enumeration.windings_within_limits(self._kernel_params,
+                                                       np.ascontiguousarray(Q), out)
+                if n >= 0:
+                    return out[:n]
+                rows *= 4
         lo, hi = self._lo_list, self._hi_list
         out = []
         for q in Q.tolist():

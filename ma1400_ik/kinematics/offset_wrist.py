@@ -260,43 +260,6 @@ def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None, theta1=N
     return f, theta, reachable
 
 
-def _bracket_refine(geom, pose, t, s, e):
-    """
-    Scalar fallback: find a sign change of f_b within 1e-3 rad of t and bisect it.
-
-    Bisection, not Newton: the roots that end up here sit where f_b has a square-root
-    corner (the reach boundary) or a near-double root, where Newton steps are unreliable.
-    """
-    P = _as_floats(pose)
-
-    def fb(x):
-        return branch_scalar(geom, P, x, s, e)
-
-    f0 = fb(t)
-    if f0 == 0.0:
-        return t, f0
-    for width in (1e-9, 1e-7, 1e-5, 1e-3):
-        for lo, hi in ((t - width, t), (t, t + width)):
-            flo, fhi = fb(lo), fb(hi)
-            if flo * fhi <= 0.0:
-                break
-        else:
-            continue
-        break
-    else:
-        return t, f0
-    while hi - lo > 4e-16 * max(1.0, abs(lo)):
-        mid = 0.5 * (lo + hi)
-        fm = fb(mid)
-        if fm == 0.0:
-            return mid, fm
-        if fm * flo > 0.0:
-            lo, flo = mid, fm
-        else:
-            hi, fhi = mid, fm
-    return (lo, flo) if abs(flo) < abs(fhi) else (hi, fhi)
-
-
 def _candidate_t6(geom, pose):
     """
     Real roots of the branch product g in [0, 2 pi), or None when g is degenerate.
@@ -954,18 +917,22 @@ def _assign_and_polish(geom, pose, t):
             # belongs to the two elbows meeting there; the boundary scan resolves it.
             unresolved.append(t6)
             continue
+        if best >= _SELECT_TOL and math.inf in af:
+            # No branch vanishes, and one shoulder is out of reach here: the root is that
+            # shoulder's two elbows meeting just beyond the reach boundary.
+            unresolved.append(t6)
+            continue
         for (sh, el), a in zip(BRANCHES, af):
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
                 continue
             ts = t6
             if a > _POLISH_ABOVE:
                 ts, fr = _polish_scalar(geom, P, t6, sh, el)
-                if _POLISH_ABOVE < abs(fr) < 1e-5:
-                    ts, fr = _bracket_refine(geom, pose, ts, sh, el)
                 if abs(fr) > _POLISH_ABOVE:
                     # Left to the scan around it: a root that will not polish sits at a
                     # corner or a near-double root, where a near-solution is no answer.
-                    unresolved.append(ts)
+                    # Around the root of g, not where Newton gave up (up to 0.04 away).
+                    unresolved.append(t6)
                     continue
             f, theta, K = branch_scalar(geom, P, ts, sh, el, angles=True)
             if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:

@@ -1,0 +1,874 @@
+"""
+Compiled enumeration of every IK solution (numba, from this source): ``ik_all`` and cold ``ik``.
+
+The same method as ``offset_wrist.solve_all`` (read its module docstring first), written as
+plain loops over floats so numba compiles it (``kernels._kernel``):
+
+1. g, the product of the four branch functions, sampled at 32 points; a 32-point DFT gives
+   its degree-10 trigonometric coefficients and the rounding noise of its values;
+2. its real roots isolated on a 512-point grid by the rigorous interval tests, subdivided
+   16-fold where undecided, and closed by safeguarded Newton;
+3. each root given the branch whose f_b vanishes there and polished on f_b;
+4. the stretches where g is below its noise (and the roots that would not polish) scanned
+   branch by branch: sign changes closed by the Illinois method, dips of |f_b| refined to
+   their extremum;
+5. every row FK-verified, duplicates merged, 2 pi windings within the limits added and the
+   rows ordered by their distance from a reference.
+
+The kernels leave to ``offset_wrist``'s searches (the caller runs ``solve_all``) the poses
+whose structure they do not handle: the wrist centre C passing within ``_AXIS_NEAR`` of
+axis 1, a scan crossing the reach boundary (full stretch or fold), a branch that vanishes
+all along (a continuum), g degenerate, a spherical wrist, or an output that would not fit.
+Those kernels return ``HANDOFF``.
+
+Names as in ``kernels``: ``params`` (``kernels.pack_model``), ``F`` the flange pose (4, 4),
+``T`` the tool pose (4, 4), ``P`` the 12 floats (u, v, w, c0) of ``F``, ``q`` joint values
+and ``theta`` DH angles (rad).
+"""
+
+import math
+
+import numpy as np
+
+from . import offset_wrist as ow
+from .kernels import (_branch_terms, _I_A1, _I_A2, _I_A5, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV,
+                      _I_K_SUB, _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
+                      _kernel, branch_angles, branch_value, fk_residual, flange_floats, is_rigid,
+                      TWO_PI)
+
+#: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
+HANDOFF = -1
+#: Returned by :func:`ik_all_batch` when ``Q_out`` is full (the caller grows it).
+FULL = -2
+
+_N = ow._N_SAMPLES
+_D = ow._POLY_DEGREE
+_J = np.arange(_N)
+_DFT_COS = np.cos(2.0 * np.pi * np.outer(np.arange(_N // 2 + 1), _J) / _N)
+_DFT_SIN = np.sin(2.0 * np.pi * np.outer(np.arange(_N // 2 + 1), _J) / _N)
+_SAMPLE_T6 = ow._SAMPLE_T6
+_GRID = ow._GRID
+_GRID_T = ow._GRID_T
+_GRID_COS = np.ascontiguousarray(ow._GRID_COS)
+_GRID_SIN = np.ascontiguousarray(ow._GRID_SIN)
+_SUBDIVIDE = ow._SUBDIVIDE
+_LEVELS = ow._LEVELS
+_MAX_UNDECIDED = ow._MAX_UNDECIDED
+_AXIS_COS, _AXIS_SIN = ow._AXIS_COS, ow._AXIS_SIN
+_AXIS_NEAR = ow._AXIS_NEAR
+_SELECT_TOL, _POLISH_ABOVE, _F_TOL = ow._SELECT_TOL, ow._POLISH_ABOVE, ow._F_TOL
+_NEWTON_H, _GOLDEN, _TOUCH, _DIP_DEPTH = ow._NEWTON_H, ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
+_SCAN_STEP = ow._SCAN_STEP
+_REACH = 1.0 + 1e-12           # |K| up to this is within reach (as offset_wrist)
+_CAP_INTERVALS = 4096          # undecided intervals of one subdivision level
+_CAP_SPANS = 256               # brackets of g, flat stretches, scan windows
+_CAP_RAW = 256                 # unverified rows of one pose
+#: Rows ``verified_solutions`` may write: its output arrays need this many.
+CAP_ROWS = _CAP_RAW
+_WINDINGS = (-2.0, -1.0, 0.0, 1.0, 2.0)
+
+
+# --------------------------------------------------------------------------------------------
+# g and its coefficients.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def branch_product(params, P, t6):
+    """``g(t6)``: ``offset_wrist.branch_product`` at one theta6 (rad)."""
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    Q = Cx * z4x + Cy * z4y
+    rho = math.hypot(Cx, Cy)
+    a2, L, cb, sb = params[_I_A2], params[_I_L], params[_I_COS_BETA], params[_I_SIN_BETA]
+    g = 1.0
+    for shoulder in (1.0, -1.0):
+        r = rho * shoulder
+        Px = r - params[_I_A1]
+        Py = params[_I_D1] - Cz
+        K = (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+        alpha = Px * cb + Py * sb
+        gamma = Py * cb - Px * sb
+        F0 = (a2 * K + L) * (gamma * Q + r * alpha * z4z)
+        F1 = a2 * (alpha * Q - r * gamma * z4z)
+        g *= F0 * F0 - (1.0 - K * K) * F1 * F1
+    return g
+
+
+@_kernel
+def _trig(a, b, t):
+    """``sum_k a_k cos(k t) + b_k sin(k t)`` and its derivative, k = 0..10."""
+    c1, s1 = math.cos(t), math.sin(t)
+    ck, sk = 1.0, 0.0
+    g, g1 = a[0], 0.0
+    for k in range(1, _D + 1):
+        ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        g += a[k] * ck + b[k] * sk
+        g1 += k * (b[k] * ck - a[k] * sk)
+    return g, g1
+
+
+@_kernel
+def _spectrum(params, P, a, b):
+    """
+    Fill ``a``, ``b`` (11,) with g's coefficients; return (ok, m2, noise).
+
+    ``ok`` is False where g vanishes or is no clean degree-10 polynomial (its spectrum
+    beyond degree 10 is more than rounding); m2 bounds |g''| and ``noise`` the rounding of
+    g's values, as in ``offset_wrist._candidate_t6``.
+    """
+    samples = np.empty(_N)
+    for j in range(_N):
+        samples[j] = branch_product(params, P, _SAMPLE_T6[j])
+    scale, tail, tail_sum = 0.0, 0.0, 0.0
+    for k in range(_N // 2 + 1):
+        re, im = 0.0, 0.0
+        for j in range(_N):
+            re += samples[j] * _DFT_COS[k, j]
+            im -= samples[j] * _DFT_SIN[k, j]
+        re *= 2.0 / _N
+        im *= 2.0 / _N
+        mag = math.hypot(re, im)
+        scale = max(scale, mag)
+        if k <= _D:
+            a[k] = re
+            b[k] = -im
+        else:
+            tail = max(tail, mag)
+            tail_sum += mag
+    if scale == 0.0 or tail > 1e-8 * scale:
+        return False, 0.0, 0.0
+    a[0] *= 0.5
+    m2, total = 0.0, 0.0
+    for k in range(_D + 1):
+        m2 += k * k * (abs(a[k]) + abs(b[k]))
+        total += abs(a[k]) + abs(b[k])
+    return True, m2, 20.0 * tail_sum + 5e-15 * total
+
+
+@_kernel
+def _sort_spans(lo, hi, n):
+    """Sort the first n spans (lo[i], hi[i]) by lo (insertion sort, stable)."""
+    for i in range(1, n):
+        x, y = lo[i], hi[i]
+        j = i - 1
+        while j >= 0 and lo[j] > x:
+            lo[j + 1], hi[j + 1] = lo[j], hi[j]
+            j -= 1
+        lo[j + 1], hi[j + 1] = x, y
+
+
+@_kernel
+def _merge_spans(lo, hi, n, gap):
+    """Merge the first n spans that overlap or lie within ``gap``; return the new count."""
+    _sort_spans(lo, hi, n)
+    if n == 0:
+        return 0
+    m = 0
+    for i in range(1, n):
+        if lo[i] > hi[m] + gap:
+            m += 1
+            lo[m], hi[m] = lo[i], hi[i]
+        elif hi[i] > hi[m]:
+            hi[m] = hi[i]
+    return m + 1
+
+
+@_kernel
+def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
+    """
+    Isolate and close the real roots of g in [0, 2 pi) (``offset_wrist._candidate_t6``).
+
+    Fills ``roots`` and the flat stretches ``flat_lo``/``flat_hi`` (merged within 1e-3 rad),
+    and ``counts`` = (roots, flats). :return: False when a buffer would overflow.
+    """
+    lo = np.empty(_CAP_INTERVALS)
+    hi = np.empty(_CAP_INTERVALS)
+    glo = np.empty(_CAP_INTERVALS)
+    ghi = np.empty(_CAP_INTERVALS)
+    nlo = np.empty(_CAP_INTERVALS)
+    nhi = np.empty(_CAP_INTERVALS)
+    nglo = np.empty(_CAP_INTERVALS)
+    nghi = np.empty(_CAP_INTERVALS)
+    br_lo = np.empty(_CAP_SPANS)
+    br_hi = np.empty(_CAP_SPANS)
+    br_glo = np.empty(_CAP_SPANS)
+    br_ghi = np.empty(_CAP_SPANS)
+    keep = np.empty(_CAP_INTERVALS, dtype=np.bool_)
+    g0 = 0.0
+    for i in range(_GRID):
+        s = 0.0
+        for k in range(_D + 1):
+            s += _GRID_COS[i, k] * a[k]
+        for k in range(_D + 1):
+            s += _GRID_SIN[i, k] * b[k]
+        glo[i] = s
+        if i == 0:
+            g0 = s
+        else:
+            ghi[i - 1] = s
+        lo[i], hi[i] = _GRID_T[i], _GRID_T[i + 1]
+    ghi[_GRID - 1] = g0
+    n = _GRID
+    nb = nf = 0
+    width = 2.0 * math.pi / _GRID
+    for level in range(_LEVELS):
+        bound = width * width / 8.0 * m2 + noise
+        m = 0
+        for i in range(n):
+            change = glo[i] * ghi[i] <= 0.0
+            maybe = change or min(abs(glo[i]), abs(ghi[i])) <= bound
+            if maybe and abs(glo[i]) <= noise and abs(ghi[i]) <= noise:
+                if nf == _CAP_SPANS:
+                    return False
+                flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
+                nf += 1
+                keep[i] = False
+            else:
+                keep[i] = maybe
+                if maybe:
+                    m += 1
+        if level >= 2 and m > _MAX_UNDECIDED:
+            # A crowd of undecided intervals: the branch scan takes them, as flats.
+            for i in range(n):
+                if keep[i]:
+                    if nf == _CAP_SPANS:
+                        return False
+                    flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
+                    nf += 1
+            break
+        if m == 0:
+            break
+        rest = 0
+        for i in range(n):
+            if not keep[i]:
+                continue
+            change = glo[i] * ghi[i] <= 0.0
+            unique = False
+            if change:
+                g1 = _trig(a, b, 0.5 * (lo[i] + hi[i]))[1]
+                unique = abs(g1) > 0.5 * width * m2
+            if unique or (change and level == _LEVELS - 1):
+                if nb == _CAP_SPANS:
+                    return False
+                br_lo[nb], br_hi[nb], br_glo[nb], br_ghi[nb] = lo[i], hi[i], glo[i], ghi[i]
+                nb += 1
+            elif level == _LEVELS - 1:
+                if nf == _CAP_SPANS:
+                    return False
+                flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
+                nf += 1
+            else:
+                if (rest + 1) * _SUBDIVIDE > _CAP_INTERVALS:
+                    return False
+                # 16 sub-intervals, end values kept and the inner ones evaluated.
+                sub = width / _SUBDIVIDE
+                base = rest * _SUBDIVIDE
+                prev = glo[i]
+                for j in range(_SUBDIVIDE):
+                    nlo[base + j] = lo[i] + sub * j
+                    nhi[base + j] = lo[i] + sub * (j + 1)
+                    nglo[base + j] = prev
+                    prev = ghi[i] if j == _SUBDIVIDE - 1 else _trig(a, b, nhi[base + j])[0]
+                    nghi[base + j] = prev
+                rest += 1
+        if rest == 0 or level == _LEVELS - 1:
+            break
+        width /= _SUBDIVIDE
+        n = rest * _SUBDIVIDE
+        lo, nlo = nlo, lo
+        hi, nhi = nhi, hi
+        glo, nglo = nglo, glo
+        ghi, nghi = nghi, ghi
+    # Safeguarded Newton in every bracket, together (as offset_wrist: they stop together).
+    x = np.empty(nb)
+    for i in range(nb):
+        denom = br_ghi[i] - br_glo[i]
+        x[i] = br_lo[i] - br_glo[i] * (br_hi[i] - br_lo[i]) / (denom if denom != 0.0 else 1.0)
+    gx = np.empty(nb)
+    g1 = np.empty(nb)
+    for _ in range(4):
+        settled = True
+        for i in range(nb):
+            gx[i], g1[i] = _trig(a, b, x[i])
+            if not abs(gx[i]) <= noise:
+                settled = False
+        if settled:
+            break
+        for i in range(nb):
+            if gx[i] * br_glo[i] > 0.0:
+                br_lo[i], br_glo[i] = x[i], gx[i]
+            else:
+                br_hi[i], br_ghi[i] = x[i], gx[i]
+            nx = x[i] - gx[i] / (g1[i] if g1[i] != 0.0 else 1e-300)
+            x[i] = nx if br_lo[i] < nx < br_hi[i] else 0.5 * (br_lo[i] + br_hi[i])
+    for i in range(nb):
+        roots[i] = x[i]
+    counts[0] = nb
+    counts[1] = _merge_spans(flat_lo, flat_hi, nf, 1e-3)
+    return True
+
+
+# --------------------------------------------------------------------------------------------
+# Roots of g to solutions: branch assignment, polishing.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def _abs_branch_values(params, P, t6, out):
+    """|f_b(t6)| of the four branches (inf out of reach): ``offset_wrist._abs_branch_values``."""
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = Cx / rho, Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    radial = c1 * z4x + s1 * z4y
+    Py = params[_I_D1] - Cz
+    a2, L, cb, sb = params[_I_A2], params[_I_L], params[_I_COS_BETA], params[_I_SIN_BETA]
+    k = 0
+    for shoulder in (1.0, -1.0):
+        Px = shoulder * rho - params[_I_A1]
+        P2 = Px * Px + Py * Py
+        K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+        reachable = abs(K) <= _REACH
+        root = math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+        X = a2 * K + L
+        for elbow in (1.0, -1.0):
+            if not reachable:
+                out[k] = math.inf
+            else:
+                Y = a2 * elbow * root
+                n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+                c23 = (n_cos * cb + n_sin * sb) / P2
+                s23 = (n_sin * cb - n_cos * sb) / P2
+                out[k] = abs(-shoulder * s23 * radial - c23 * z4z)
+            k += 1
+
+
+@_kernel
+def _polish(params, P, t, sh, el):
+    """Safeguarded Newton on one f_b: ``offset_wrist._polish_scalar``. :return: (t, f)."""
+    f = branch_value(params, P, t, sh, el)
+    for _ in range(4):
+        if abs(f) <= _F_TOL:
+            break
+        slope = (branch_value(params, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
+        if slope == 0.0:
+            break
+        step = min(max(-f / slope, -1e-2), 1e-2)
+        f_new = branch_value(params, P, t + step, sh, el)
+        if not abs(f_new) < abs(f):
+            break
+        t, f = t + step, f_new
+    return t, f
+
+
+@_kernel
+def _add_row(params, P, t6, sh, el, theta, branch, n):
+    """Append the angles of root t6 of branch (sh, el) to the rows if it is one; new count."""
+    if n == _CAP_RAW:
+        return -1
+    f, K = branch_angles(params, P, t6, sh, el, theta[n])
+    if abs(K) <= _REACH and abs(f) < 1e-9:
+        branch[n, 0], branch[n, 1] = sh, el
+        return n + 1
+    return n
+
+
+@_kernel
+def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
+    """
+    Give each root of g its branch and polish it: ``offset_wrist._assign_and_polish``.
+
+    Fills rows ``theta``/``branch`` and ``unresolved`` (the t6 that would not polish);
+    ``counts`` = (rows, unresolved). :return: False when a buffer would overflow.
+    """
+    af = np.empty(4)
+    n = nu = 0
+    for i in range(nr):
+        t6 = roots[i]
+        _abs_branch_values(params, P, t6, af)
+        best = min(min(af[0], af[1]), min(af[2], af[3]))
+        if best == math.inf:
+            if nu == _CAP_SPANS:
+                return False
+            unresolved[nu] = t6
+            nu += 1
+            continue
+        if best >= _SELECT_TOL and (af[0] == math.inf or af[2] == math.inf):
+            # No branch vanishes, and one shoulder is out of reach here: the root is that
+            # shoulder's two elbows meeting just beyond the reach boundary.
+            if nu == _CAP_SPANS:
+                return False
+            unresolved[nu] = t6
+            nu += 1
+            continue
+        for k in range(4):
+            a = af[k]
+            if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
+                continue
+            sh = 1.0 if k < 2 else -1.0
+            el = 1.0 if k % 2 == 0 else -1.0
+            ts = t6
+            if a > _POLISH_ABOVE:
+                ts, fr = _polish(params, P, t6, sh, el)
+                # Where Newton stalls (a corner at the reach boundary, a near-double root)
+                # the scan around the root decides: a nearby bisected root can hide its
+                # partner.
+                if abs(fr) > _POLISH_ABOVE:
+                    if nu == _CAP_SPANS:
+                        return False
+                    unresolved[nu] = t6          # the root of g, not where Newton gave up
+                    nu += 1
+                    continue
+            if n == _CAP_RAW:
+                return False
+            f, K = branch_angles(params, P, ts, sh, el, theta[n])
+            if abs(K) <= _REACH and abs(f) < 1e-9:
+                branch[n, 0], branch[n, 1] = sh, el
+                n += 1
+            elif abs(K) > _REACH:
+                if nu == _CAP_SPANS:
+                    return False
+                unresolved[nu] = ts
+                nu += 1
+    counts[0], counts[1] = n, nu
+    return True
+
+
+# --------------------------------------------------------------------------------------------
+# The branch scan of stretches where g is below its noise.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def _illinois(params, P, lo, hi, flo, fhi, sh, el):
+    """Close one bracket of f_b by the Illinois method: ``offset_wrist._illinois``."""
+    side = 0.0
+    x = 0.5 * (lo + hi)
+    for _ in range(80):
+        denom = fhi - flo
+        x = (lo * fhi - hi * flo) / denom if denom != 0.0 else 0.5 * (lo + hi)
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
+        fx = branch_value(params, P, x, sh, el)
+        same = fx * flo > 0.0
+        if same:
+            lo, flo = x, fx
+            if side > 0.0:
+                fhi *= 0.5
+            side = 1.0
+        else:
+            hi, fhi = x, fx
+            if side < 0.0:
+                flo *= 0.5
+            side = -1.0
+        if abs(fx) <= _F_TOL or hi - lo <= 4e-16 * max(1.0, abs(lo)):
+            break
+    return x
+
+
+@_kernel
+def _bisect(params, P, lo, hi, sh, el):
+    """Bisect f_b in [lo, hi] to rounding: ``offset_wrist._bisect_scalar``."""
+    flo = branch_value(params, P, lo, sh, el)
+    while hi - lo > 4e-16 * max(1.0, abs(lo)):
+        mid = 0.5 * (lo + hi)
+        fm = branch_value(params, P, mid, sh, el)
+        if fm == 0.0:
+            return mid
+        if fm * flo > 0.0:
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@_kernel
+def _refine_dip(params, P, lo, hi, sh, el, theta, branch, n):
+    """Append the roots at a dip of |f_b| (``offset_wrist._refine_dip``); new count."""
+    sign = 1.0 if branch_value(params, P, 0.5 * (lo + hi), sh, el) >= 0.0 else -1.0
+    a, b = lo, hi
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc = sign * branch_value(params, P, c, sh, el)
+    fd = sign * branch_value(params, P, d, sh, el)
+    while b - a > 1e-15 * max(1.0, abs(a)):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = sign * branch_value(params, P, c, sh, el)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = sign * branch_value(params, P, d, sh, el)
+    xm = 0.5 * (a + b)
+    fm = branch_value(params, P, xm, sh, el)
+    if sign * fm < 0.0:
+        n = _add_row(params, P, _bisect(params, P, lo, xm, sh, el), sh, el, theta, branch, n)
+        if n < 0:
+            return n
+        return _add_row(params, P, _bisect(params, P, xm, hi, sh, el), sh, el, theta, branch, n)
+    if abs(fm) <= _TOUCH:
+        return _add_row(params, P, xm, sh, el, theta, branch, n)
+    return n
+
+
+@_kernel
+def _scan(params, P, a, b, npts, theta, branch, n):
+    """
+    Append the branch-level solutions in [a, b] (``offset_wrist._scan_interval``).
+
+    :return: the new row count, or HANDOFF where the scan meets what it leaves to
+        ``offset_wrist`` (a branch vanishing all along, the reach boundary).
+    """
+    f = np.empty((4, npts))
+    ok = np.empty((2, npts), dtype=np.bool_)
+    step = (b - a) / (npts - 1)
+    for i in range(npts):
+        t = a + i * step if i < npts - 1 else b
+        for k in range(4):
+            sh = 1.0 if k < 2 else -1.0
+            el = 1.0 if k % 2 == 0 else -1.0
+            terms = _branch_terms(params, P, t, sh, el)
+            f[k, i] = terms[0]
+            if k % 2 == 0:
+                ok[k // 2, i] = abs(terms[1]) <= _REACH
+    for k in range(4):
+        everywhere = True
+        for i in range(npts):
+            if not abs(f[k, i]) < 1e-12:
+                everywhere = False
+                break
+        if everywhere:
+            return HANDOFF
+    for s in range(2):
+        for i in range(npts - 1):
+            if ok[s, i] != ok[s, i + 1]:
+                return HANDOFF
+    for k in range(4):
+        sh = 1.0 if k < 2 else -1.0
+        el = 1.0 if k % 2 == 0 else -1.0
+        s = k // 2
+        for i in range(npts - 1):
+            if f[k, i] * f[k, i + 1] <= 0.0 and ok[s, i] and ok[s, i + 1]:
+                tl = a + i * step
+                th = a + (i + 1) * step if i + 1 < npts - 1 else b
+                x = _illinois(params, P, tl, th, f[k, i], f[k, i + 1], sh, el)
+                n = _add_row(params, P, x, sh, el, theta, branch, n)
+                if n < 0:
+                    return HANDOFF
+        for i in range(1, npts - 1):
+            m = abs(f[k, i])
+            if m <= abs(f[k, i - 1]) and m <= abs(f[k, i + 1]) and m < _DIP_DEPTH:
+                tl = a + (i - 1) * step
+                th = a + (i + 1) * step if i + 1 < npts - 1 else b
+                n = _refine_dip(params, P, tl, th, sh, el, theta, branch, n)
+                if n < 0:
+                    return HANDOFF
+    return n
+
+
+# --------------------------------------------------------------------------------------------
+# One pose: every solution, verified and deduplicated.
+# --------------------------------------------------------------------------------------------
+
+@_kernel
+def _near_axis(params, P):
+    """Tell whether C passes within ``_AXIS_NEAR`` of axis 1 (``offset_wrist.axis_windows``)."""
+    a5 = params[_I_A5]
+    # |C_xy(t6) - c0_xy| <= a5 sqrt(|u_xy|^2 + |v_xy|^2): no grid point can be near when
+    # c0 is further than that from the axis.
+    swing = a5 * math.sqrt(P[0] * P[0] + P[1] * P[1] + P[3] * P[3] + P[4] * P[4])
+    if math.hypot(P[9], P[10]) - swing > 1.001 * _AXIS_NEAR:
+        return False
+    for i in range(_AXIS_COS.shape[0]):
+        cx = P[9] - a5 * (_AXIS_COS[i] * P[0] - _AXIS_SIN[i] * P[3])
+        cy = P[10] - a5 * (_AXIS_COS[i] * P[1] - _AXIS_SIN[i] * P[4])
+        if math.hypot(cx, cy) < _AXIS_NEAR:
+            return True
+    return False
+
+
+@_kernel
+def solve_all(params, P, theta, branch):
+    """
+    Every DH solution of a flange pose before verification: ``offset_wrist.solve_all``.
+
+    :param P: ndarray (12,), the flange pose floats. :param theta: ndarray (_CAP_RAW, 6) and
+        ``branch`` (_CAP_RAW, 2), filled with the rows.
+    :return: the number of rows, or HANDOFF.
+    """
+    c0z = P[11] - params[_I_D1]
+    reach = params[_I_A1] + params[_I_A2] + params[_I_L] + params[_I_A5] + 1e-9
+    if math.sqrt(P[9] * P[9] + P[10] * P[10] + c0z * c0z) > reach:
+        return 0
+    if params[_I_SPHERICAL] != 0.0 or _near_axis(params, P):
+        return HANDOFF
+    a, b = np.empty(_D + 1), np.empty(_D + 1)
+    clean, m2, noise = _spectrum(params, P, a, b)
+    if not clean:
+        return HANDOFF
+    roots = np.empty(_CAP_SPANS)
+    lo = np.empty(2 * _CAP_SPANS)
+    hi = np.empty(2 * _CAP_SPANS)
+    counts = np.zeros(2, dtype=np.int64)
+    if not _roots_of_g(a, b, m2, noise, roots, lo, hi, counts):
+        return HANDOFF
+    nf = counts[1]
+    unresolved = np.empty(_CAP_SPANS)
+    if not _assign_and_polish(params, P, roots, counts[0], theta, branch, unresolved, counts):
+        return HANDOFF
+    n, nu = counts[0], counts[1]
+    # The flat stretches, widened, and windows around the unpolished roots: scanned.
+    for i in range(nf):
+        w = max(1e-7, hi[i] - lo[i])
+        lo[i], hi[i] = lo[i] - w, hi[i] + w
+    for i in range(nu):
+        lo[nf + i], hi[nf + i] = unresolved[i] - 1e-4, unresolved[i] + 1e-4
+    nw = nf + nu
+    if nw > 1:
+        nw = _merge_spans(lo, hi, nw, 0.0)
+    for i in range(nw):
+        npts = max(64, min(4096, int((hi[i] - lo[i]) / _SCAN_STEP)))
+        n = _scan(params, P, lo[i], hi[i], npts, theta, branch, n)
+        if n < 0:
+            return HANDOFF
+    return n
+
+
+@_kernel
+def _wrap(x):
+    """Wrap an angle to (-pi, pi] (``model._wrap``)."""
+    return math.pi - (math.pi - x) % TWO_PI
+
+
+@_kernel
+def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius, merge_noise):
+    """
+    All distinct solutions of tool pose T, FK-verified: ``RobotModel._verified_solutions``.
+
+    :param F: ndarray (4, 4), the flange pose of T. :param Q: ndarray (_CAP_RAW, 6), filled
+        with the joint values (rad, wrapped to (-pi, pi]), most accurate first; ``branch``
+        (_CAP_RAW, 2) with their (shoulder, elbow) signs and ``pe``, ``oe`` (_CAP_RAW,) with
+        their FK residuals (m, rad).
+    :return: the number of solutions, or HANDOFF.
+    """
+    P = np.empty(12)
+    flange_floats(params, F, P)
+    theta = np.empty((_CAP_RAW, 6))
+    raw_branch = np.empty((_CAP_RAW, 2))
+    n = solve_all(params, P, theta, raw_branch)
+    if n <= 0:
+        return n
+    tol = params[_I_TOL]
+    q = np.empty(6)
+    res = np.empty(n)
+    vpe = np.empty(n)
+    voe = np.empty(n)
+    order = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        for j in range(6):
+            q[j] = _wrap(params[_I_SIGN + j] * (theta[i, j] - params[_I_SHIFT + j]))
+        p_err, o_err = fk_residual(params, q, T)
+        if p_err <= tol and o_err <= tol:
+            for j in range(6):
+                theta[m, j] = q[j]
+            raw_branch[m, 0], raw_branch[m, 1] = raw_branch[i, 0], raw_branch[i, 1]
+            vpe[m], voe[m] = p_err, o_err
+            res[m] = p_err + o_err
+            m += 1
+    # Most accurate first (stable), then a row goes when a kept row is the same solution.
+    for i in range(m):
+        order[i] = i
+    for i in range(1, m):
+        k = order[i]
+        j = i - 1
+        while j >= 0 and res[order[j]] > res[k]:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = k
+    kept = 0
+    mid = np.empty(6)
+    for a in range(m):
+        ia = order[a]
+        duplicate = False
+        for c in range(kept):
+            d = 0.0
+            for j in range(6):
+                d = max(d, abs(_wrap(theta[ia, j] - Q[c, j])))
+            if d <= merge_tol:
+                duplicate = True
+                break
+            if d <= merge_radius:
+                # One solution when the midpoint is a solution too, to rounding.
+                for j in range(6):
+                    mid[j] = Q[c, j] + 0.5 * _wrap(theta[ia, j] - Q[c, j])
+                pm, om = fk_residual(params, mid, T)
+                if pm + om <= 2.0 * max(res[ia], pe[c] + oe[c]) + merge_noise:
+                    duplicate = True
+                    break
+        if not duplicate:
+            for j in range(6):
+                Q[kept, j] = theta[ia, j]
+            branch[kept, 0], branch[kept, 1] = raw_branch[ia, 0], raw_branch[ia, 1]
+            pe[kept], oe[kept] = vpe[ia], voe[ia]
+            kept += 1
+    return kept
+
+
+@_kernel
+def _windings(params, q, Q_out, n):
+    """
+    Append every 2 pi representative of ``q`` within the limits (``RobotModel``'s order).
+
+    :return: the new row count, or FULL when ``Q_out`` cannot hold them.
+    """
+    options = np.empty((6, 5))
+    counts = np.zeros(6, dtype=np.int64)
+    total = 1
+    for j in range(6):
+        lo, hi = params[_I_LO + j], params[_I_HI + j]
+        for w in _WINDINGS:
+            v = q[j] + w * TWO_PI
+            if lo <= v <= hi:
+                options[j, counts[j]] = v
+                counts[j] += 1
+        total *= counts[j]
+    if total == 0:
+        return n
+    if n + total > Q_out.shape[0]:
+        return FULL
+    digits = np.zeros(6, dtype=np.int64)
+    for _ in range(total):
+        for j in range(6):
+            Q_out[n, j] = options[j, digits[j]]
+        n += 1
+        j = 5
+        while j >= 0:          # the last joint turns fastest
+            digits[j] += 1
+            if digits[j] < counts[j]:
+                break
+            digits[j] = 0
+            j -= 1
+    return n
+
+
+@_kernel
+def _order_by_distance(Q, start, stop, ref, wrapped):
+    """Sort rows start..stop-1 of Q by their largest joint distance from ``ref`` (stable)."""
+    m = stop - start
+    dist = np.empty(m)
+    for i in range(m):
+        d = 0.0
+        for j in range(6):
+            x = Q[start + i, j] - ref[j]
+            d = max(d, abs(_wrap(x) if wrapped else x))
+        dist[i] = d
+    row = np.empty(6)
+    for i in range(1, m):
+        key = dist[i]
+        for j in range(6):
+            row[j] = Q[start + i, j]
+        k = i - 1
+        while k >= 0 and dist[k] > key:
+            dist[k + 1] = dist[k]
+            for j in range(6):
+                Q[start + k + 1, j] = Q[start + k, j]
+            k -= 1
+        dist[k + 1] = key
+        for j in range(6):
+            Q[start + k + 1, j] = row[j]
+
+
+@_kernel
+def _ik_all_one(params, F, T, ref, within_limits, Q_out, n, work, branch, pe, oe,
+                merge_tol, merge_radius, merge_noise):
+    """``RobotModel.ik_all`` of one pose, appended to Q_out at n: new count, HANDOFF or FULL."""
+    k = verified_solutions(params, F, T, work, branch, pe, oe, merge_tol, merge_radius,
+                           merge_noise)
+    if k < 0:
+        return k
+    start = n
+    for i in range(k):
+        if within_limits:
+            n = _windings(params, work[i], Q_out, n)
+            if n < 0:
+                return n
+        else:
+            if n == Q_out.shape[0]:
+                return FULL
+            for j in range(6):
+                Q_out[n, j] = work[i, j]
+            n += 1
+    _order_by_distance(Q_out, start, n, ref, not within_limits)
+    return n
+
+
+@_kernel
+def ik_all(params, F, T, ref, within_limits, Q_out, merge_tol, merge_radius, merge_noise):
+    """
+    ``RobotModel.ik_all`` of a rigid tool pose T (its flange pose F) and a finite ``ref``.
+
+    :param Q_out: ndarray (M, 6), filled with the solutions, nearest ``ref`` first.
+    :return: the number of rows, HANDOFF or FULL.
+    """
+    work = np.empty((_CAP_RAW, 6))
+    branch = np.empty((_CAP_RAW, 2))
+    pe, oe = np.empty(_CAP_RAW), np.empty(_CAP_RAW)
+    return _ik_all_one(params, F, T, ref, within_limits, Q_out, 0, work, branch, pe, oe,
+                       merge_tol, merge_radius, merge_noise)
+
+
+@_kernel
+def ik_all_batch(params, Fs, Ts, start, ref, within_limits, Q_out, index, n, counts,
+                 merge_tol, merge_radius, merge_noise):
+    """
+    ``ik_all`` of poses start.. of Ts (N, 4, 4), appended to Q_out (M, 6) from row n.
+
+    ``index`` (M,) receives each row's pose index and ``counts`` (N,) each pose's row count:
+    0 for a pose that is not rigid, HANDOFF for one the caller must solve itself.
+
+    :return: (next pose, rows): the next pose is N when done, else the pose that did not fit.
+    """
+    work = np.empty((_CAP_RAW, 6))
+    branch = np.empty((_CAP_RAW, 2))
+    pe, oe = np.empty(_CAP_RAW), np.empty(_CAP_RAW)
+    for i in range(start, Ts.shape[0]):
+        if not is_rigid(Ts[i]):
+            counts[i] = 0
+            continue
+        m = _ik_all_one(params, Fs[i], Ts[i], ref, within_limits, Q_out, n, work, branch, pe,
+                        oe, merge_tol, merge_radius, merge_noise)
+        if m == FULL:
+            return i, n
+        if m == HANDOFF:
+            counts[i] = HANDOFF
+            continue
+        for r in range(n, m):
+            index[r] = i
+        counts[i] = m - n
+        n = m
+    return Ts.shape[0], n
+
+
+@_kernel
+def windings_within_limits(params, Q, Q_out):
+    """
+    Every 2 pi representative within the limits of each row of Q (``RobotModel``'s order).
+
+    :return: the number of rows written to Q_out, or FULL.
+    """
+    n = 0
+    for i in range(Q.shape[0]):
+        n = _windings(params, Q[i], Q_out, n)
+        if n < 0:
+            return n
+    return n

@@ -1,0 +1,198 @@
+"""
+Tests of the compiled enumeration (``kinematics.enumeration``).
+
+It runs ``ik_all``, cold ``ik`` and ``ik_all_many``:
+
+- it finds the solutions ``offset_wrist.solve_all`` finds (the code it compiles, run with
+  ``kernels.ENABLED = False``), row for row, on random poses and on the hard families it
+  handles itself (theta5 near 0 and pi, the elbow near full stretch and fold, close pairs);
+- the poses it leaves to ``offset_wrist`` are the ones its docstring names, and there the
+  answers are still the Python path's;
+- the same kernels run as plain Python (MA1400_IK_NO_JIT=1, in a child) give the same rows;
+- ``ik_all_many`` is ``ik_all`` pose by pose, invalid and handed-off poses included.
+"""
+
+import os
+import subprocess
+import sys
+import textwrap
+
+from conftest import random_q_within_limits
+from ma1400_ik.kinematics import enumeration, kernels, RobotModel
+from ma1400_ik.kinematics import model as model_module
+from ma1400_ik.kinematics.model import DUPLICATE_TOLERANCE, MERGE_NOISE, MERGE_RADIUS
+from ma1400_ik.kinematics.transforms import pose_errors
+import numpy as np
+import pytest
+from test_kernels import build, ENUM_AGREE_TOL, PACKAGE_ROOT
+
+ARMS = ('ma1400', 'wu2015')
+
+
+def python_ik_all(monkeypatch, model, T, **kwargs):
+    monkeypatch.setattr(kernels, 'ENABLED', False)
+    try:
+        return model.ik_all(T, **kwargs)
+    finally:
+        monkeypatch.setattr(kernels, 'ENABLED', True)
+
+
+def wrapped_gap(A, B):
+    """Return the largest joint difference of matching rows of A and B, modulo 2 pi (rad)."""
+    if A.size == 0:
+        return 0.0
+    return float(np.abs((A - B + np.pi) % (2.0 * np.pi) - np.pi).max())
+
+
+def kernel_rows(model, T):
+    """Return the compiled ``ik_all`` of T without limits, or None where it hands off."""
+    T = np.ascontiguousarray(T)
+    F = np.ascontiguousarray(model.flange_pose(T))
+    Q = np.empty((64, 6))
+    n = enumeration.ik_all(model._kernel_params, F, T, model.home, False, Q,
+                           DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+    assert n != enumeration.FULL
+    return None if n == enumeration.HANDOFF else Q[:n]
+
+
+def hard_configurations(model, rng, n):
+    """Return configurations of the families the compiled enumeration must handle itself."""
+    Q = random_q_within_limits(model, rng, 6 * n)
+    g = model.geometry
+    theta = model.q_to_theta(Q)
+    theta[:n, 4] = rng.choice([0.0, 1e-9, -1e-7, np.pi, np.pi - 1e-8], size=n)
+    # The elbow 1e-6 .. 1e-3 rad from full stretch and from the fold (theta3 + beta = 0, pi).
+    off = rng.choice([1e-6, 1e-5, 1e-4, 1e-3], size=n) * rng.choice([-1.0, 1.0], size=n)
+    theta[n:2 * n, 2] = off - g.beta
+    theta[2 * n:3 * n, 2] = np.pi + off - g.beta
+    # Close pairs: a small theta5 together with a near-stretched elbow.
+    theta[3 * n:4 * n, 4] = rng.uniform(-1e-3, 1e-3, size=n)
+    theta[3 * n:4 * n, 2] = rng.uniform(-1e-3, 1e-3, size=n) - g.beta
+    return model.theta_to_q(theta)
+
+
+@pytest.mark.parametrize('tooled', [False, True], ids=['plain', 'tool_and_base'])
+@pytest.mark.parametrize('name', ARMS)
+def test_same_rows_as_the_python_enumeration(monkeypatch, name, tooled):
+    model = build(name, tooled)
+    rng = np.random.default_rng(17)
+    Q = np.concatenate([random_q_within_limits(model, rng, 300),
+                        hard_configurations(model, rng, 40)])
+    Ts = model.fk(Q)
+    compiled = 0
+    for q, T in zip(Q, Ts):
+        got = model.ik_all(T, within_limits=False)
+        ref = python_ik_all(monkeypatch, model, T, within_limits=False)
+        assert got.shape == ref.shape, q.tolist()
+        assert wrapped_gap(got, ref) <= ENUM_AGREE_TOL, q.tolist()
+        pe, oe = pose_errors(model.fk(got), T)
+        assert np.all(pe <= model.tolerance) and np.all(oe <= model.tolerance)
+        if kernel_rows(model, T) is None:
+            continue      # offset_wrist's answer (C near axis 1 and stretch at once can miss
+            #               one: test_kinematics_singular's strict xfail)
+        compiled += 1
+        # The source configuration is one of the rows.
+        near = np.abs((got - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min()
+        assert near < 1e-6, q.tolist()
+    assert compiled >= 0.8 * len(Q)          # the compiled path did most of the work
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_hands_off_only_what_it_leaves_to_offset_wrist(monkeypatch, name):
+    model = RobotModel.builtin(name)
+    rng = np.random.default_rng(4)
+    Q = random_q_within_limits(model, rng, 200)
+    handed = 0
+    for T in model.fk(Q):
+        P = np.empty(12)
+        kernels.flange_floats(model._kernel_params, np.ascontiguousarray(model.flange_pose(T)),
+                              P)
+        if kernel_rows(model, T) is None:
+            handed += 1
+        elif enumeration._near_axis(model._kernel_params, P):
+            pytest.fail('a pose with C near axis 1 was not handed off')
+    assert handed < 0.1 * len(Q)
+    # A continuum (flange axis on axis 1) is handed off, and answered by the Python search.
+    g = model.geometry
+    T = np.eye(4)
+    T[:3, 3] = [0.0, 0.0, g.d1 + g.a2 + 0.3]
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    assert kernel_rows(model, T) is None
+    np.testing.assert_array_equal(model.ik_all(T), python_ik_all(monkeypatch, model, T))
+
+
+def test_plain_python_kernels_give_the_same_rows(tmp_path):
+    out = tmp_path / 'rows.npz'
+    child = textwrap.dedent("""
+        import sys
+        sys.path.insert(0, %r)
+        import numpy as np
+        from conftest import random_q_within_limits
+        from ma1400_ik.kinematics import kernels, RobotModel
+        from test_enumeration import kernel_rows
+        assert not kernels.JIT
+        model = RobotModel.ma1400()
+        Q = random_q_within_limits(model, np.random.default_rng(8), 25)
+        rows = [kernel_rows(model, T) for T in model.fk(Q)]
+        np.savez(%r, *[np.full((1, 6), np.nan) if r is None else r for r in rows])
+    """) % (os.path.dirname(os.path.abspath(__file__)), str(out))
+    env = dict(os.environ, MA1400_IK_NO_JIT='1', PYTHONPATH=os.pathsep.join(
+        [PACKAGE_ROOT, os.environ.get('PYTHONPATH', '')]))
+    subprocess.run([sys.executable, '-c', child], env=env, check=True, timeout=600)
+    plain = np.load(out)
+    model = RobotModel.ma1400()
+    Q = random_q_within_limits(model, np.random.default_rng(8), 25)
+    for k, T in enumerate(model.fk(Q)):
+        rows = kernel_rows(model, T)
+        ref = plain['arr_%d' % k]
+        if rows is None:
+            assert np.isnan(ref).all()
+        else:
+            assert rows.shape == ref.shape and wrapped_gap(rows, ref) <= ENUM_AGREE_TOL
+
+
+@pytest.mark.parametrize('within_limits', [True, False])
+@pytest.mark.parametrize('name', ARMS)
+def test_ik_all_many_is_ik_all_pose_by_pose(name, within_limits):
+    model = build(name, True)
+    rng = np.random.default_rng(23)
+    Q = random_q_within_limits(model, rng, 400)
+    Ts = model.fk(Q)
+    Ts[3, 0, 0] += 1e-3                      # not rigid: no rows
+    Ts[9, :3, 3] = [9.0, 0.0, 0.0]           # out of reach
+    seed = Q[0] + 0.1
+    S, counts = model.ik_all_many(Ts, seed, within_limits=within_limits)
+    assert counts.shape == (400,) and counts.sum() == S.shape[0]
+    assert counts[3] == 0 and counts[9] == 0
+    parts = np.split(S, np.cumsum(counts)[:-1])
+    for T, part in zip(Ts, parts):
+        np.testing.assert_array_equal(part, model.ik_all(T, seed, within_limits))
+
+
+def test_ik_all_many_grows_its_buffer_and_keeps_handed_off_poses_in_order(monkeypatch):
+    monkeypatch.setattr(model_module, '_MANY_ROWS_PER_POSE', 0)     # start with 64 rows
+    model = RobotModel.wu2015()
+    rng = np.random.default_rng(2)
+    Q = random_q_within_limits(model, rng, 60)
+    Ts = model.fk(Q)
+    # A pose the compiled enumeration hands off (a continuum) in the middle.
+    g = model.geometry
+    T = np.eye(4)
+    T[:3, 3] = [0.0, 0.0, g.d1 + g.a2 + 0.3]
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    Ts[30] = T
+    S, counts = model.ik_all_many(Ts)
+    assert S.shape[0] > 64                   # more rows than the first buffer held
+    assert counts[30] > 0
+    for T, part in zip(Ts, np.split(S, np.cumsum(counts)[:-1])):
+        np.testing.assert_array_equal(part, model.ik_all(T))
+
+
+def test_ik_all_many_checks_its_arguments():
+    model = RobotModel.ma1400()
+    with pytest.raises(ValueError, match='Ts must have shape'):
+        model.ik_all_many(np.eye(4))
+    S, counts = model.ik_all_many(np.zeros((0, 4, 4)))
+    assert S.shape == (0, 6) and counts.shape == (0,)
+    S, counts = model.ik_all_many(model.fk(np.zeros((2, 6))), seed=np.full(6, np.nan))
+    assert S.shape == (0, 6) and counts.tolist() == [0, 0]
