@@ -6,8 +6,9 @@ It runs ``ik_all``, cold ``ik`` and ``ik_all_many``:
 - it finds the solutions ``offset_wrist.solve_all`` finds (the code it compiles, run with
   ``kernels.ENABLED = False``), row for row, on random poses and on the hard families it
   handles itself (theta5 near 0 and pi, the elbow near full stretch and fold, close pairs);
-- the poses it leaves to ``offset_wrist`` are the ones its docstring names, and there the
-  answers are still the Python path's;
+- the same on the singular families (C on and near axis 1, full stretch and fold, with
+  theta5 = 0 or pi), nearly all of which it solves itself;
+- it leaves only continua and rare poses to ``offset_wrist``, whose answers stand there;
 - the same kernels run as plain Python (MA1400_IK_NO_JIT=1, in a child) give the same rows;
 - ``ik_all_many`` is ``ik_all`` pose by pose, invalid and handed-off poses included.
 """
@@ -25,6 +26,7 @@ from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 import pytest
 from test_kernels import build, ENUM_AGREE_TOL, PACKAGE_ROOT
+from test_kinematics_singular import centre_distance, family_poses
 
 ARMS = ('ma1400', 'wu2015')
 
@@ -38,10 +40,28 @@ def python_ik_all(monkeypatch, model, T, **kwargs):
 
 
 def wrapped_gap(A, B):
-    """Return the largest joint difference of matching rows of A and B, modulo 2 pi (rad)."""
-    if A.size == 0:
-        return 0.0
-    return float(np.abs((A - B + np.pi) % (2.0 * np.pi) - np.pi).max())
+    """
+    Return how far the rows of A and B are from being the same set, modulo 2 pi (rad).
+
+    The largest distance from a row of one to the nearest row of the other (rows close in
+    their distance from the seed may come in either order).
+    """
+    if A.size == 0 or B.size == 0:
+        return 0.0 if A.size == B.size else np.inf
+    d = np.abs((A[:, None, :] - B[None, :, :] + np.pi) % (2.0 * np.pi) - np.pi).max(axis=-1)
+    return float(max(d.min(axis=0).max(), d.min(axis=1).max()))
+
+
+def known_gap(model, q):
+    """
+    Tell whether q is in the family both paths can still miss: C within 1 cm of axis 1 and
+    the elbow within 1e-3 rad of full stretch or fold at once (the strict xfail
+    test_kinematics_singular.test_stretch_and_axis_at_once).
+    """
+    theta = model.q_to_theta(q)
+    phi = (theta[2] + model.geometry.beta) % (2.0 * np.pi)
+    elbow = min(phi, abs(phi - np.pi), 2.0 * np.pi - phi)
+    return elbow < 1e-3 and centre_distance(model, theta) < 1e-2
 
 
 def kernel_rows(model, T):
@@ -88,9 +108,10 @@ def test_same_rows_as_the_python_enumeration(monkeypatch, name, tooled):
         pe, oe = pose_errors(model.fk(got), T)
         assert np.all(pe <= model.tolerance) and np.all(oe <= model.tolerance)
         if kernel_rows(model, T) is None:
-            continue      # offset_wrist's answer (C near axis 1 and stretch at once can miss
-            #               one: test_kinematics_singular's strict xfail)
+            continue                # offset_wrist's answer
         compiled += 1
+        if known_gap(model, q):
+            continue
         # The source configuration is one of the rows.
         near = np.abs((got - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min()
         assert near < 1e-6, q.tolist()
@@ -98,20 +119,31 @@ def test_same_rows_as_the_python_enumeration(monkeypatch, name, tooled):
 
 
 @pytest.mark.parametrize('name', ARMS)
-def test_hands_off_only_what_it_leaves_to_offset_wrist(monkeypatch, name):
+def test_same_rows_on_the_singular_families(monkeypatch, name):
+    model = RobotModel.builtin(name)
+    thetas = []
+    for k, (family, offset) in enumerate([('axis', 0.0), ('axis', 1e-9), ('axis', 1e-7),
+                                          ('axis', 1e-4), ('axis', 5e-3), ('stretch', 0.0),
+                                          ('stretch', 1e-7), ('fold', 0.0), ('fold', 1e-5)]):
+        for theta5 in (None, 0.0, np.pi):
+            thetas += family_poses(family, model, offset, theta5, 6, 100 + k)
+    Q = model.theta_to_q(np.array(thetas))
+    handed = 0
+    for q, T in zip(Q, model.fk(Q)):
+        got = model.ik_all(T, within_limits=False)
+        ref = python_ik_all(monkeypatch, model, T, within_limits=False)
+        assert got.shape == ref.shape, q.tolist()
+        assert wrapped_gap(got, ref) <= ENUM_AGREE_TOL, q.tolist()
+        handed += kernel_rows(model, T) is None
+    assert handed <= 0.05 * len(Q)
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_hands_off_only_continua_and_rare_poses(monkeypatch, name):
     model = RobotModel.builtin(name)
     rng = np.random.default_rng(4)
-    Q = random_q_within_limits(model, rng, 200)
-    handed = 0
-    for T in model.fk(Q):
-        P = np.empty(12)
-        kernels.flange_floats(model._kernel_params, np.ascontiguousarray(model.flange_pose(T)),
-                              P)
-        if kernel_rows(model, T) is None:
-            handed += 1
-        elif enumeration._near_axis(model._kernel_params, P):
-            pytest.fail('a pose with C near axis 1 was not handed off')
-    assert handed < 0.1 * len(Q)
+    Ts = model.fk(random_q_within_limits(model, rng, 500))
+    assert sum(kernel_rows(model, T) is None for T in Ts) <= 5
     # A continuum (flange axis on axis 1) is handed off, and answered by the Python search.
     g = model.geometry
     T = np.eye(4)

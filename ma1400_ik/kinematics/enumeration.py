@@ -11,14 +11,15 @@ plain loops over floats so numba compiles it (``kernels._kernel``):
 3. each root given the branch whose f_b vanishes there and polished on f_b;
 4. the stretches where g is below its noise (and the roots that would not polish) scanned
    branch by branch: sign changes closed by the Illinois method, dips of |f_b| refined to
-   their extremum;
-5. every row FK-verified, duplicates merged, 2 pi windings within the limits added and the
+   their extremum, reach boundaries (full stretch or fold) searched over the elbow angle;
+5. where C passes within ``_AXIS_NEAR`` of axis 1, the theta1 search instead of the theta6
+   search there;
+6. every row FK-verified, duplicates merged, 2 pi windings within the limits added and the
    rows ordered by their distance from a reference.
 
 The kernels leave to ``offset_wrist``'s searches (the caller runs ``solve_all``) the poses
-whose structure they do not handle: the wrist centre C passing within ``_AXIS_NEAR`` of
-axis 1, a scan crossing the reach boundary (full stretch or fold), a branch that vanishes
-all along (a continuum), g degenerate, a spherical wrist, or an output that would not fit.
+whose structure they do not handle: a branch that vanishes all along (a continuum), g
+degenerate, a spherical wrist, or an output that would not fit.
 Those kernels return ``HANDOFF``.
 
 Names as in ``kernels``: ``params`` (``kernels.pack_model``), ``F`` the flange pose (4, 4),
@@ -31,10 +32,10 @@ import math
 import numpy as np
 
 from . import offset_wrist as ow
-from .kernels import (_branch_terms, _I_A1, _I_A2, _I_A5, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV,
-                      _I_K_SUB, _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
-                      _kernel, branch_angles, branch_value, fk_residual, flange_floats, is_rigid,
-                      TWO_PI)
+from .kernels import (_branch_terms, _I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI,
+                      _I_K_DIV, _I_K_SUB, _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA,
+                      _I_SPHERICAL, _I_TOL, _kernel, branch_angles, branch_value, fk_residual,
+                      flange_floats, is_rigid, TWO_PI)
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
 HANDOFF = -1
@@ -178,6 +179,18 @@ def _merge_spans(lo, hi, n, gap):
 
 
 @_kernel
+def _push_flat(flat_lo, flat_hi, n, lo, hi):
+    """Append span [lo, hi], joined to the last one when within 1e-3 rad; new count or -1."""
+    if n > 0 and flat_lo[n - 1] <= lo <= flat_hi[n - 1] + 1e-3:
+        flat_hi[n - 1] = max(flat_hi[n - 1], hi)
+        return n
+    if n == flat_lo.shape[0]:
+        return -1
+    flat_lo[n], flat_hi[n] = lo, hi
+    return n + 1
+
+
+@_kernel
 def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
     """
     Isolate and close the real roots of g in [0, 2 pi) (``offset_wrist._candidate_t6``).
@@ -222,23 +235,22 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
             change = glo[i] * ghi[i] <= 0.0
             maybe = change or min(abs(glo[i]), abs(ghi[i])) <= bound
             if maybe and abs(glo[i]) <= noise and abs(ghi[i]) <= noise:
-                if nf == _CAP_SPANS:
+                nf = _push_flat(flat_lo, flat_hi, nf, lo[i], hi[i])
+                if nf < 0:
                     return False
-                flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
-                nf += 1
                 keep[i] = False
             else:
                 keep[i] = maybe
                 if maybe:
                     m += 1
-        if level >= 2 and m > _MAX_UNDECIDED:
-            # A crowd of undecided intervals: the branch scan takes them, as flats.
+        if (level >= 2 and m > _MAX_UNDECIDED) or m * _SUBDIVIDE > _CAP_INTERVALS:
+            # A crowd of undecided intervals (or more than the buffers hold): the branch
+            # scan takes them, as flats.
             for i in range(n):
                 if keep[i]:
-                    if nf == _CAP_SPANS:
+                    nf = _push_flat(flat_lo, flat_hi, nf, lo[i], hi[i])
+                    if nf < 0:
                         return False
-                    flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
-                    nf += 1
             break
         if m == 0:
             break
@@ -257,10 +269,9 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
                 br_lo[nb], br_hi[nb], br_glo[nb], br_ghi[nb] = lo[i], hi[i], glo[i], ghi[i]
                 nb += 1
             elif level == _LEVELS - 1:
-                if nf == _CAP_SPANS:
+                nf = _push_flat(flat_lo, flat_hi, nf, lo[i], hi[i])
+                if nf < 0:
                     return False
-                flat_lo[nf], flat_hi[nf] = lo[i], hi[i]
-                nf += 1
             else:
                 if (rest + 1) * _SUBDIVIDE > _CAP_INTERVALS:
                     return False
@@ -521,12 +532,155 @@ def _refine_dip(params, P, lo, hi, sh, el, theta, branch, n):
 
 
 @_kernel
+def _reach_cos(params, P, t6, shoulder):
+    """The elbow cosine K of one shoulder at t6 (|K| > 1: out of reach)."""
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    Cx = P[9] - a5 * (ct * P[0] - st * P[3])
+    Cy = P[10] - a5 * (ct * P[1] - st * P[4])
+    Cz = P[11] - a5 * (ct * P[2] - st * P[5])
+    Px = shoulder * math.hypot(Cx, Cy) - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+
+
+@_kernel
+def _branch_phi(params, P, t6, shoulder, phi, theta):
+    """
+    f_b at t6 with the elbow set by its signed angle phi (``offset_wrist._branch_scalar_phi``).
+
+    Fills ``theta`` (6,) with the DH angles there. :return: f.
+    """
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    K, sigma = math.cos(phi), math.sin(phi)
+    X = params[_I_A2] * K + params[_I_L]
+    Y = params[_I_A2] * sigma
+    norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
+    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
+    f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+    theta3 = math.atan2(sigma, K) - params[_I_BETA]
+    theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
+    c4, s4 = math.cos(theta4), math.sin(theta4)
+    x4x, x4y, x4z = c4 * c1 * c23 + s4 * s1, c4 * s1 * c23 - s4 * c1, -c4 * s23
+    theta[0] = math.atan2(s1, c1)
+    theta[1] = math.atan2(s23, c23) - theta3
+    theta[2] = theta3
+    theta[3] = theta4
+    theta[4] = math.atan2(-(x5x * c1 * s23 + x5y * s1 * s23 + x5z * c23),
+                          x5x * x4x + x5y * x4y + x5z * x4z)
+    theta[5] = t6
+    return f
+
+
+@_kernel
+def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
+    """theta6 where the elbow angle is exactly psi (``_scan_reach_boundary``'s ``t6_of``)."""
+    tv = t_b + direction * psi * psi / (2.0 * kappa)
+    target = level * math.cos(psi)
+    for _ in range(ow._PSI_NEWTON):
+        tv -= (_reach_cos(params, P, tv, shoulder) - target) / slope
+    return tv
+
+
+@_kernel
+def _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded,
+               theta):
+    """f along the elbow-angle parametrisation at psi (angles into ``theta``)."""
+    tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
+    return _branch_phi(params, P, tv, shoulder, math.pi - psi if folded else psi, theta)
+
+
+@_kernel
+def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branch, n):
+    """
+    Append one shoulder's solutions near the reach boundary inside [t_lo, t_hi].
+
+    ``offset_wrist._scan_reach_boundary``: the signed elbow angle psi is the variable.
+    :return: the new row count, or HANDOFF when the rows would not fit.
+    """
+    if inside_low:
+        inside, outside = t_lo, t_hi
+    else:
+        inside, outside = t_hi, t_lo
+    for _ in range(60):
+        mid = 0.5 * (inside + outside)
+        if abs(_reach_cos(params, P, mid, shoulder)) <= _REACH:
+            inside = mid
+        else:
+            outside = mid
+    t_b = inside
+    direction = -1.0 if inside_low else 1.0
+    probe = 1e-6
+    k_probe = min(max(_reach_cos(params, P, t_b + direction * probe, shoulder), -1.0), 1.0)
+    kappa = (1.0 - abs(k_probe)) / probe
+    if not kappa > 0.0:
+        return n
+    folded = min(max(_reach_cos(params, P, t_b, shoulder), -1.0), 1.0) < 0.0
+    psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
+    level = -1.0 if folded else 1.0
+    slope = -level * direction * kappa
+    m = 401
+    step = 2.0 * psi_max / (m - 1)
+    scratch = np.empty(6)
+    prev_psi = -psi_max
+    prev = _psi_value(params, P, prev_psi, t_b, direction, kappa, level, slope, shoulder,
+                      folded, scratch)
+    for i in range(1, m):
+        psi = -psi_max + i * step if i < m - 1 else psi_max
+        f = _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded,
+                       scratch)
+        if prev * f <= 0.0:
+            # Bisection to rounding (offset_wrist._bisect_scalar on F_scalar).
+            lo, hi = prev_psi, psi
+            flo = _psi_value(params, P, lo, t_b, direction, kappa, level, slope, shoulder,
+                             folded, scratch)
+            root = 0.0
+            done = False
+            while hi - lo > 4e-16 * max(1.0, abs(lo)):
+                mid = 0.5 * (lo + hi)
+                fm = _psi_value(params, P, mid, t_b, direction, kappa, level, slope,
+                                shoulder, folded, scratch)
+                if fm == 0.0:
+                    root, done = mid, True
+                    break
+                if fm * flo > 0.0:
+                    lo, flo = mid, fm
+                else:
+                    hi = mid
+            if not done:
+                root = 0.5 * (lo + hi)
+            if n == _CAP_RAW:
+                return HANDOFF
+            _psi_value(params, P, root, t_b, direction, kappa, level, slope, shoulder, folded,
+                       theta[n])
+            branch[n, 0] = shoulder
+            branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
+            n += 1
+        prev_psi, prev = psi, f
+    return n
+
+
+@_kernel
 def _scan(params, P, a, b, npts, theta, branch, n):
     """
     Append the branch-level solutions in [a, b] (``offset_wrist._scan_interval``).
 
     :return: the new row count, or HANDOFF where the scan meets what it leaves to
-        ``offset_wrist`` (a branch vanishing all along, the reach boundary).
+        ``offset_wrist`` (a branch vanishing all along: a continuum).
     """
     f = np.empty((4, npts))
     ok = np.empty((2, npts), dtype=np.bool_)
@@ -548,10 +702,6 @@ def _scan(params, P, a, b, npts, theta, branch, n):
                 break
         if everywhere:
             return HANDOFF
-    for s in range(2):
-        for i in range(npts - 1):
-            if ok[s, i] != ok[s, i + 1]:
-                return HANDOFF
     for k in range(4):
         sh = 1.0 if k < 2 else -1.0
         el = 1.0 if k % 2 == 0 else -1.0
@@ -572,6 +722,293 @@ def _scan(params, P, a, b, npts, theta, branch, n):
                 n = _refine_dip(params, P, tl, th, sh, el, theta, branch, n)
                 if n < 0:
                     return HANDOFF
+    # Reach boundaries: f_b has a square-root corner there; the elbow angle resolves them.
+    for s in range(2):
+        for i in range(npts - 1):
+            if ok[s, i] != ok[s, i + 1]:
+                tl = a + i * step
+                th = a + (i + 1) * step if i + 1 < npts - 1 else b
+                n = _reach_boundary(params, P, tl, th, ok[s, i], 1.0 - 2.0 * s, step, theta,
+                                    branch, n)
+                if n < 0:
+                    return HANDOFF
+    return n
+
+
+# --------------------------------------------------------------------------------------------
+# The axis search: C on or near axis 1, searched over theta1 (``offset_wrist._scan_axis``).
+# --------------------------------------------------------------------------------------------
+
+_AXIS_T6 = ow._AXIS_T6
+_AXIS_THETA1 = ow._AXIS_THETA1
+_AXIS_FINE = ow._AXIS_FINE
+_AXIS_ROOTS = (1.0, 1.0, -1.0, -1.0)
+_AXIS_ELBOWS = (1.0, -1.0, 1.0, -1.0)
+
+
+@_kernel
+def _axis_windows(params, P, near, lo_out, hi_out):
+    """
+    Fill the theta6 intervals where C passes within ``near`` (m) of axis 1.
+
+    ``offset_wrist.axis_windows``. :return: their number, or HANDOFF if they do not fit.
+    """
+    a5 = params[_I_A5]
+    m = _AXIS_T6.shape[0]
+    close = np.empty(m, dtype=np.bool_)
+    first = -1
+    for i in range(m):
+        cx = P[9] - a5 * (_AXIS_COS[i] * P[0] - _AXIS_SIN[i] * P[3])
+        cy = P[10] - a5 * (_AXIS_COS[i] * P[1] - _AXIS_SIN[i] * P[4])
+        close[i] = math.hypot(cx, cy) < near
+        if not close[i] and first < 0:
+            first = i
+    step = _AXIS_T6[1] - _AXIS_T6[0]
+    if first < 0:
+        lo_out[0], hi_out[0] = -math.pi, math.pi
+        return 1
+    n = 0
+    start = -1
+    for k in range(m + 1):
+        inside = close[(k + first) % m] if k < m else False
+        if inside and start < 0:
+            start = k
+        elif not inside and start >= 0:
+            if n == lo_out.shape[0]:
+                return HANDOFF
+            lo_out[n] = _AXIS_T6[first] + (start - 1) * step
+            hi_out[n] = _AXIS_T6[first] + k * step          # (k - 1) + 1 steps
+            n += 1
+            start = -1
+    return n
+
+
+@_kernel
+def _axis_ratio(params, P, theta1):
+    """``D / (a5 hypot(A, B))`` and ``atan2(B, A)`` of the arm-plane condition at theta1."""
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    A = c1 * P[1] - s1 * P[0]
+    B = c1 * P[4] - s1 * P[3]
+    D = c1 * P[10] - s1 * P[9]
+    R = params[_I_A5] * math.hypot(A, B)
+    return (D / R if R > 0.0 else math.inf), math.atan2(B, A)
+
+
+@_kernel
+def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta):
+    """
+    f along the axis search at theta1, and the theta6 it used (``offset_wrist._axis_values``).
+
+    :return: (f, t6): f is NaN where undefined (the plane misses C's circle, theta6 leaves
+        [lo, hi], or the arm cannot reach). With ``angles``, fills ``theta`` (6,) and
+        returns the sign of C's radial coordinate in the plane as a third value.
+    """
+    ratio, phase = _axis_ratio(params, P, theta1)
+    if not abs(ratio) <= 1.0:
+        return math.nan, math.nan, 0.0
+    t6 = root * math.acos(ratio) - phase
+    centre = 0.5 * (lo + hi)
+    t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
+    if not lo <= t6 <= hi:
+        return math.nan, math.nan, 0.0
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    r = c1 * Cx + s1 * Cy
+    Px = r - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    P2 = Px * Px + Py * Py
+    K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+    if not abs(K) <= _REACH:
+        return math.nan, t6, 0.0
+    sigma = elbow * math.sqrt(max(1.0 - K * K, 0.0))
+    X = params[_I_A2] * K + params[_I_L]
+    Y = params[_I_A2] * sigma
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23n = n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]
+    s23n = n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]
+    f = -(c23n * z4z + s23n * (c1 * z4x + s1 * z4y)) / P2
+    if not angles:
+        return f, t6, 0.0
+    c23, s23 = c23n / P2, s23n / P2
+    theta3 = math.atan2(sigma, K) - params[_I_BETA]
+    theta4 = math.atan2(c23 * (c1 * z4x + s1 * z4y) - s23 * z4z, -(s1 * z4x - c1 * z4y))
+    c4, s4 = math.cos(theta4), math.sin(theta4)
+    x5_x3 = c23 * (c1 * x5x + s1 * x5y) - s23 * x5z
+    x5_y3 = s1 * x5x - c1 * x5y
+    x5_z3 = -s23 * (c1 * x5x + s1 * x5y) - c23 * x5z
+    theta[0] = math.atan2(s1, c1)
+    theta[1] = math.atan2(s23, c23) - theta3
+    theta[2] = theta3
+    theta[3] = theta4
+    theta[4] = math.atan2(x5_z3, c4 * x5_x3 + s4 * x5_y3)
+    theta[5] = t6
+    return f, t6, (1.0 if r >= 0.0 else -1.0)
+
+
+@_kernel
+def _axis_f(params, P, theta1, row, lo, hi, scratch):
+    return _axis_point(params, P, theta1, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo, hi, False,
+                       scratch)[0]
+
+
+@_kernel
+def _scan_axis(params, P, lo, hi, theta, branch, n):
+    """
+    Append the solutions whose C lies near axis 1, for theta6 in [lo, hi], searched over
+    theta1 (``offset_wrist._scan_axis``). :return: the new row count, or HANDOFF.
+    """
+    G = _AXIS_THETA1.shape[0]
+    scratch = np.empty(6)
+    f = np.empty((4, G))
+    for row in range(4):
+        for j in range(G):
+            f[row, j] = _axis_f(params, P, _AXIS_THETA1[j], row, lo, hi, scratch)
+    cap = 512
+    b_row = np.empty(cap, dtype=np.int64)
+    b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    nb = 0
+    fine = np.empty(_AXIS_FINE.shape[0])
+    for row in range(4):
+        for j in range(G - 1):
+            fa, fb = f[row, j], f[row, j + 1]
+            if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0.0:
+                if nb == cap:
+                    return HANDOFF
+                b_row[nb], b_a[nb], b_b[nb] = row, _AXIS_THETA1[j], _AXIS_THETA1[j + 1]
+                b_fa[nb], b_fb[nb] = fa, fb
+                nb += 1
+        # A local minimum of |f| without a sign change may hide a close pair: resample.
+        for j in range(1, G - 1):
+            fm = f[row, j]
+            if not math.isfinite(fm):
+                continue
+            left = abs(f[row, j - 1]) if math.isfinite(f[row, j - 1]) else math.inf
+            right = abs(f[row, j + 1]) if math.isfinite(f[row, j + 1]) else math.inf
+            if not (abs(fm) <= left and abs(fm) <= right and abs(fm) < ow._AXIS_DIP
+                    and f[row, j - 1] * fm > 0.0 and f[row, j + 1] * fm > 0.0):
+                continue
+            for k in range(fine.shape[0]):
+                fine[k] = _axis_f(params, P, _AXIS_THETA1[j] + _AXIS_FINE[k], row, lo, hi,
+                                  scratch)
+            for k in range(fine.shape[0] - 1):
+                if (math.isfinite(fine[k]) and math.isfinite(fine[k + 1])
+                        and fine[k] * fine[k + 1] <= 0.0):
+                    if nb == cap:
+                        return HANDOFF
+                    b_row[nb] = row
+                    b_a[nb] = _AXIS_THETA1[j] + _AXIS_FINE[k]
+                    b_b[nb] = _AXIS_THETA1[j] + _AXIS_FINE[k + 1]
+                    b_fa[nb], b_fb[nb] = fine[k], fine[k + 1]
+                    nb += 1
+        # Where the plane stops cutting C's circle the two closed-form roots meet: close
+        # each such end to the tangency and bracket the stretch up to it.
+        for j in range(G - 1):
+            fin_j, fin_k = math.isfinite(f[row, j]), math.isfinite(f[row, j + 1])
+            if fin_j == fin_k:
+                continue
+            start = _AXIS_THETA1[j] if fin_j else _AXIS_THETA1[j + 1]
+            outside = _AXIS_THETA1[j + 1] if fin_j else _AXIS_THETA1[j]
+            f_in = f[row, j] if fin_j else f[row, j + 1]
+            ratio_out = _axis_ratio(params, P, outside)[0]
+            if not abs(ratio_out) > 1.0:
+                continue
+            inside = start
+            h_in = abs(_axis_ratio(params, P, inside)[0]) - 1.0
+            h_out = abs(ratio_out) - 1.0
+            side = 0.0
+            for _ in range(ow._AXIS_ITERATIONS):
+                denom = h_out - h_in
+                x = ((inside * h_out - outside * h_in) / denom if denom != 0.0
+                     else 0.5 * (inside + outside))
+                if not (x - inside) * (x - outside) < 0.0:
+                    x = 0.5 * (inside + outside)
+                hx = abs(_axis_ratio(params, P, x)[0]) - 1.0
+                if hx <= 0.0:
+                    inside, h_in = x, hx
+                    if side > 0.0:
+                        h_out *= 0.5
+                    side = 1.0
+                else:
+                    outside, h_out = x, hx
+                    if side < 0.0:
+                        h_in *= 0.5
+                    side = -1.0
+                if h_in >= -1e-15 or abs(outside - inside) <= 4e-16 * max(1.0, abs(inside)):
+                    break
+            f_end = _axis_f(params, P, inside, row, lo, hi, scratch)
+            if math.isfinite(f_end) and f_in * f_end <= 0.0:
+                if nb == cap:
+                    return HANDOFF
+                b_row[nb] = row
+                if start <= inside:
+                    b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = start, inside, f_in, f_end
+                else:
+                    b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
+                nb += 1
+    for i in range(nb):
+        row = b_row[i]
+        a, b, fa, fb = b_a[i], b_b[i], b_fa[i], b_fb[i]
+        side = 0.0
+        x = 0.5 * (a + b)
+        for _ in range(ow._AXIS_ITERATIONS):
+            denom = fb - fa
+            x = (a * fb - b * fa) / denom if denom != 0.0 else 0.5 * (a + b)
+            if not a < x < b:
+                x = 0.5 * (a + b)
+            fx = _axis_f(params, P, x, row, lo, hi, scratch)
+            if not math.isfinite(fx):
+                fx = 0.0
+            if fx * fa > 0.0:
+                a, fa = x, fx
+                if side > 0.0:
+                    fb *= 0.5
+                side = 1.0
+            else:
+                b, fb = x, fx
+                if side < 0.0:
+                    fa *= 0.5
+                side = -1.0
+            if abs(fx) <= _F_TOL or b - a <= 4e-16 * max(1.0, abs(a)):
+                break
+        if n == _CAP_RAW:
+            return HANDOFF
+        fx, t6, radial = _axis_point(params, P, x, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo,
+                                     hi, True, theta[n])
+        if math.isfinite(fx) and abs(fx) < 1e-9:
+            branch[n, 0], branch[n, 1] = radial, _AXIS_ELBOWS[row]
+            n += 1
+    return n
+
+
+@_kernel
+def _subtract_spans(lo, hi, n, holes_lo, holes_hi, m):
+    """Remove the holes (mod 2 pi) from the first n spans in place; return the new count."""
+    cap = lo.shape[0]
+    out_lo, out_hi = np.empty(cap), np.empty(cap)
+    for h in range(m):
+        for k in (-1.0, 0.0, 1.0, 2.0):
+            a_h, b_h = holes_lo[h] + k * TWO_PI, holes_hi[h] + k * TWO_PI
+            c = 0
+            for i in range(n):
+                a, b = lo[i], hi[i]
+                if b <= a_h or a >= b_h:
+                    pieces = ((a, b, True), (0.0, 0.0, False))
+                else:
+                    pieces = ((a, a_h, a < a_h), (b_h, b, b > b_h))
+                for x, y, keep in pieces:
+                    if keep:
+                        if c == cap:
+                            return -1
+                        out_lo[c], out_hi[c] = x, y
+                        c += 1
+            n = c
+            for i in range(n):
+                lo[i], hi[i] = out_lo[i], out_hi[i]
     return n
 
 
@@ -609,7 +1046,12 @@ def solve_all(params, P, theta, branch):
     reach = params[_I_A1] + params[_I_A2] + params[_I_L] + params[_I_A5] + 1e-9
     if math.sqrt(P[9] * P[9] + P[10] * P[10] + c0z * c0z) > reach:
         return 0
-    if params[_I_SPHERICAL] != 0.0 or _near_axis(params, P):
+    if params[_I_SPHERICAL] != 0.0:
+        return HANDOFF
+    axis_lo, axis_hi = np.empty(_CAP_SPANS), np.empty(_CAP_SPANS)
+    n_axis = _axis_windows(params, P, _AXIS_NEAR, axis_lo, axis_hi) if _near_axis(params, P) \
+        else 0
+    if n_axis < 0:
         return HANDOFF
     a, b = np.empty(_D + 1), np.empty(_D + 1)
     clean, m2, noise = _spectrum(params, P, a, b)
@@ -630,8 +1072,18 @@ def solve_all(params, P, theta, branch):
     for i in range(nf):
         w = max(1e-7, hi[i] - lo[i])
         lo[i], hi[i] = lo[i] - w, hi[i] + w
+    if n_axis > 0:
+        # Where C passes within _AXIS_SKIP of axis 1 the axis search covers the flats.
+        skip_lo, skip_hi = np.empty(_CAP_SPANS), np.empty(_CAP_SPANS)
+        n_skip = _axis_windows(params, P, ow._AXIS_SKIP, skip_lo, skip_hi)
+        if n_skip < 0:
+            return HANDOFF
+        nf = _subtract_spans(lo, hi, nf, skip_lo, skip_hi, n_skip)
+        if nf < 0 or nf + nu > lo.shape[0]:
+            return HANDOFF
     for i in range(nu):
-        lo[nf + i], hi[nf + i] = unresolved[i] - 1e-4, unresolved[i] + 1e-4
+        lo[nf + i] = unresolved[i] - ow._UNRESOLVED_HALF
+        hi[nf + i] = unresolved[i] + ow._UNRESOLVED_HALF
     nw = nf + nu
     if nw > 1:
         nw = _merge_spans(lo, hi, nw, 0.0)
@@ -640,6 +1092,25 @@ def solve_all(params, P, theta, branch):
         n = _scan(params, P, lo[i], hi[i], npts, theta, branch, n)
         if n < 0:
             return HANDOFF
+    if n_axis > 0:
+        # Near axis 1 the theta1 search replaces the theta6 search's rows.
+        a5 = params[_I_A5]
+        kept = 0
+        for i in range(n):
+            ct, st = math.cos(theta[i, 5]), math.sin(theta[i, 5])
+            cx = P[9] - a5 * (ct * P[0] - st * P[3])
+            cy = P[10] - a5 * (ct * P[1] - st * P[4])
+            if math.hypot(cx, cy) >= ow._AXIS_HANDOFF:
+                for j in range(6):
+                    theta[kept, j] = theta[i, j]
+                branch[kept, 0], branch[kept, 1] = branch[i, 0], branch[i, 1]
+                kept += 1
+        n = kept
+        for i in range(n_axis):
+            n = _scan_axis(params, P, axis_lo[i] - ow._AXIS_MARGIN, axis_hi[i] + ow._AXIS_MARGIN,
+                           theta, branch, n)
+            if n < 0:
+                return HANDOFF
     return n
 
 

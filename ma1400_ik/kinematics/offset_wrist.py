@@ -82,6 +82,10 @@ _CONTINUUM_T6 = 2.0 * np.pi * np.arange(CONTINUUM_SAMPLES) / CONTINUUM_SAMPLES -
 _MAX_UNDECIDED = 48      # more undecided intervals than this go to the branch scan
 _SCAN_STEP = 1e-4        # grid step of the branch scan (rad)
 _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
+# Half-width (rad) of the window scanned around a root that would not polish: a near-double
+# root of g (two elbows meeting near the reach) is only resolved to ~sqrt(noise), up to a
+# few 1e-4 rad.
+_UNRESOLVED_HALF = 1e-3
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
 _AXIS_NEAR = 1e-2
@@ -875,7 +879,7 @@ def solve_all(geom, T_base_flange):
     # boundary (full stretch or fold) is the theta6 search's to resolve.
     if axis:
         flats = _subtract_intervals(flats, axis_windows(geom, pose, _AXIS_SKIP))
-    windows = flats + [(x - 1e-4, x + 1e-4) for x in unresolved]
+    windows = flats + [(x - _UNRESOLVED_HALF, x + _UNRESOLVED_HALF) for x in unresolved]
     if len(windows) > 1:
         windows = [tuple(iv) for iv in _merge_intervals(np.array(windows), gap=0.0)]
     for a, b in windows:
