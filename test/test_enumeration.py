@@ -54,9 +54,10 @@ def wrapped_gap(A, B):
 
 def known_gap(model, q):
     """
-    Tell whether q is in the family both paths can still miss: C within 1 cm of axis 1 and
-    the elbow within 1e-3 rad of full stretch or fold at once (the strict xfail
-    test_kinematics_singular.test_stretch_and_axis_at_once).
+    Tell whether q is in the family both paths can still miss.
+
+    That is C within 1 cm of axis 1 and the elbow within 1e-3 rad of full stretch or fold at
+    once (the strict xfail test_kinematics_singular.test_stretch_and_axis_at_once).
     """
     theta = model.q_to_theta(q)
     phi = (theta[2] + model.geometry.beta) % (2.0 * np.pi)

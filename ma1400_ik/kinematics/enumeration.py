@@ -533,7 +533,7 @@ def _refine_dip(params, P, lo, hi, sh, el, theta, branch, n):
 
 @_kernel
 def _reach_cos(params, P, t6, shoulder):
-    """The elbow cosine K of one shoulder at t6 (|K| > 1: out of reach)."""
+    """Return the elbow cosine K of one shoulder at t6 (|K| > 1: out of reach)."""
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     Cx = P[9] - a5 * (ct * P[0] - st * P[3])
@@ -599,7 +599,7 @@ def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
 @_kernel
 def _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded,
                theta):
-    """f along the elbow-angle parametrisation at psi (angles into ``theta``)."""
+    """Evaluate f along the elbow-angle parametrisation at psi (angles into ``theta``)."""
     tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
     return _branch_phi(params, P, tv, shoulder, math.pi - psi if folded else psi, theta)
 
@@ -797,11 +797,11 @@ def _axis_ratio(params, P, theta1):
 @_kernel
 def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta):
     """
-    f along the axis search at theta1, and the theta6 it used (``offset_wrist._axis_values``).
+    Evaluate f along the axis search at theta1 (``offset_wrist._axis_values``).
 
-    :return: (f, t6): f is NaN where undefined (the plane misses C's circle, theta6 leaves
-        [lo, hi], or the arm cannot reach). With ``angles``, fills ``theta`` (6,) and
-        returns the sign of C's radial coordinate in the plane as a third value.
+    :return: (f, t6, radial sign): f is NaN where undefined (the plane misses C's circle,
+        theta6 leaves [lo, hi], or the arm cannot reach). With ``angles``, fills ``theta``
+        (6,) and the sign of C's radial coordinate in the plane is meaningful.
     """
     ratio, phase = _axis_ratio(params, P, theta1)
     if not abs(ratio) <= 1.0:
@@ -852,22 +852,71 @@ def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta):
 
 @_kernel
 def _axis_f(params, P, theta1, row, lo, hi, scratch):
+    """Evaluate f of axis-search row ``row`` (a root and an elbow) at theta1 (NaN: none)."""
     return _axis_point(params, P, theta1, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo, hi, False,
                        scratch)[0]
 
 
 @_kernel
+def _axis_grid_column(params, P, theta1, lo, hi, f, j):
+    """
+    Fill f[:, j] with the four axis-search rows at theta1, as :func:`_axis_f` would.
+
+    The same arithmetic, with what the rows share computed once: the plane's ratio and
+    phase, and per closed-form root its theta6, C and z4.
+    """
+    ratio, phase = _axis_ratio(params, P, theta1)
+    if not abs(ratio) <= 1.0:
+        for row in range(4):
+            f[row, j] = math.nan
+        return
+    a5 = params[_I_A5]
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    centre = 0.5 * (lo + hi)
+    for k in range(2):
+        root = 1.0 if k == 0 else -1.0
+        t6 = root * math.acos(ratio) - phase
+        t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
+        if not lo <= t6 <= hi:
+            f[2 * k, j] = f[2 * k + 1, j] = math.nan
+            continue
+        ct, st = math.cos(t6), math.sin(t6)
+        x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+        Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+        wx, wy, wz = P[6], P[7], P[8]
+        z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+        r = c1 * Cx + s1 * Cy
+        Px = r - params[_I_A1]
+        Py = params[_I_D1] - Cz
+        P2 = Px * Px + Py * Py
+        K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+        if not abs(K) <= _REACH:
+            f[2 * k, j] = f[2 * k + 1, j] = math.nan
+            continue
+        root_k = math.sqrt(max(1.0 - K * K, 0.0))
+        X = params[_I_A2] * K + params[_I_L]
+        radial = c1 * z4x + s1 * z4y
+        for e in range(2):
+            Y = params[_I_A2] * (root_k if e == 0 else -root_k)
+            n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+            c23n = n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]
+            s23n = n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]
+            f[2 * k + e, j] = -(c23n * z4z + s23n * radial) / P2
+
+
+@_kernel
 def _scan_axis(params, P, lo, hi, theta, branch, n):
     """
-    Append the solutions whose C lies near axis 1, for theta6 in [lo, hi], searched over
-    theta1 (``offset_wrist._scan_axis``). :return: the new row count, or HANDOFF.
+    Append the solutions whose C lies near axis 1, for theta6 in [lo, hi].
+
+    Searched over theta1 (``offset_wrist._scan_axis``). :return: the new row count, or
+    HANDOFF.
     """
     G = _AXIS_THETA1.shape[0]
     scratch = np.empty(6)
     f = np.empty((4, G))
-    for row in range(4):
-        for j in range(G):
-            f[row, j] = _axis_f(params, P, _AXIS_THETA1[j], row, lo, hi, scratch)
+    for j in range(G):
+        _axis_grid_column(params, P, _AXIS_THETA1[j], lo, hi, f, j)
     cap = 512
     b_row = np.empty(cap, dtype=np.int64)
     b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
