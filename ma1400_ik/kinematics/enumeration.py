@@ -1392,3 +1392,50 @@ def windings_within_limits(params, Q, Q_out):
         if n < 0:
             return n
     return n
+
+
+@_kernel
+def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_radius,
+            merge_noise):
+    """
+    Find the solution nearest ``ref``: the enumeration part of cold ``RobotModel.ik``.
+
+    Every verified solution, plus ``extra`` (6,) when ``has_extra`` (a verified warm answer
+    competing with them), in every winding within the limits; the nearest to ``ref`` by its
+    largest joint move (the first such row, as numpy's argmin).
+
+    :param q_out: ndarray (6,), filled with the nearest (rad) when one is within limits.
+    :param info: ndarray (3,), filled with (rows within limits, position error (m),
+        orientation error (rad) of q_out).
+    :return: the number of solutions (before windings), or HANDOFF.
+    """
+    Q = np.empty((_CAP_RAW + 1, 6))
+    branch = np.empty((_CAP_RAW, 2))
+    pe, oe = np.empty(_CAP_RAW), np.empty(_CAP_RAW)
+    k = verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
+                           merge_noise)
+    if k < 0:
+        return k
+    if has_extra:
+        for j in range(6):
+            Q[k, j] = extra[j]
+        k += 1
+    Qw = np.empty((8 * k + 8, 6))
+    m = windings_within_limits(params, Q[:k], Qw)
+    while m == FULL:
+        Qw = np.empty((4 * Qw.shape[0], 6))
+        m = windings_within_limits(params, Q[:k], Qw)
+    info[0] = m
+    if m == 0:
+        return k
+    best, best_d = 0, math.inf
+    for i in range(m):
+        d = 0.0
+        for j in range(6):
+            d = max(d, abs(Qw[i, j] - ref[j]))
+        if d < best_d:
+            best, best_d = i, d
+    for j in range(6):
+        q_out[j] = Qw[best, j]
+    info[1], info[2] = fk_residual(params, q_out, T)
+    return k

@@ -317,6 +317,12 @@ class RobotModel:
             local, certified = self._ik_local(T, seed_q)
             if certified:
                 return self._check_step(local, seed_q, max_step)
+        if kernels.ENABLED:
+            result = self._ik_enumerated_kernel(T, ref, local)
+            if result is not None and not result.success:
+                return result
+            if result is not None:
+                return self._check_step(result, ref if seed_q is not None else None, max_step)
         Q, branches, pos_err, ori_err = self._verified_solutions(T)
         if local is not None:
             # Verified but not certified nearest: it competes with the enumeration.
@@ -635,6 +641,33 @@ class RobotModel:
         return (IKResult(True, q, 'success', int(iterations), pe, oe,
                          'Solved by a warm start from the seed.', None),
                 code == kernels.CERTIFIED)
+
+    def _ik_enumerated_kernel(self, T, ref, local):
+        """
+        Run the enumeration part of :meth:`ik` by ``enumeration.nearest`` (same answers).
+
+        :return: IKResult, or None where the Python path must answer (a continuum, or a
+            pose the compiled enumeration hands off).
+        """
+        T = np.ascontiguousarray(T)
+        F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
+        if math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12:
+            return None                      # a continuum: _nearest_continuum_member's
+        q, info = np.empty(6), np.empty(3)
+        extra = local.q if local is not None else q
+        k = enumeration.nearest(self._kernel_params, F, T, np.ascontiguousarray(ref),
+                                np.ascontiguousarray(extra), local is not None, q, info,
+                                DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+        if k < 0:
+            return None
+        if k == 0:
+            return IKResult.failure('unreachable', 'The target pose is out of reach: no joint '
+                                    'configuration reaches it.')
+        if info[0] == 0:
+            return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
+                                    'is within the joint limits.' % k)
+        return IKResult(True, q, 'success', 0, float(info[1]), float(info[2]),
+                        'Solved by enumerating all %d solutions.' % k, self.branch_of(q))
 
     def _ik_path_kernel(self, Ts, prev, n, max_step, Q, ok):
         """
