@@ -32,10 +32,9 @@ import math
 import numpy as np
 
 from . import offset_wrist as ow
-from .kernels import (_branch_terms, _I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI,
-                      _I_K_DIV, _I_K_SUB, _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA,
-                      _I_SPHERICAL, _I_TOL, _kernel, branch_angles, branch_value, fk_residual,
-                      flange_floats, is_rigid, TWO_PI)
+from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
+                      _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL, _kernel,
+                      branch_angles, branch_value, fk_residual, flange_floats, is_rigid, TWO_PI)
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
 HANDOFF = -1
@@ -675,6 +674,41 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
 
 
 @_kernel
+def _scan_column(params, P, t6, f, ok, i):
+    """
+    Fill f[:, i] with f_b of the four branches at t6 and ok[:, i] with each shoulder's reach.
+
+    ``kernels._branch_terms``' arithmetic, with what the branches share computed once.
+    """
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    Py = params[_I_D1] - Cz
+    for s in range(2):
+        shoulder = 1.0 if s == 0 else -1.0
+        if rho > 1e-300:
+            c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+        else:
+            c1, s1 = 1.0, 0.0
+        Px = shoulder * rho - params[_I_A1]
+        P2 = Px * Px + Py * Py
+        K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+        ok[s, i] = abs(K) <= _REACH
+        root = math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
+        X = params[_I_A2] * K + params[_I_L]
+        for e in range(2):
+            Y = params[_I_A2] * (root if e == 0 else -root)
+            n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+            c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / P2
+            s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / P2
+            f[2 * s + e, i] = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+
+
+@_kernel
 def _scan(params, P, a, b, npts, theta, branch, n):
     """
     Append the branch-level solutions in [a, b] (``offset_wrist._scan_interval``).
@@ -686,14 +720,7 @@ def _scan(params, P, a, b, npts, theta, branch, n):
     ok = np.empty((2, npts), dtype=np.bool_)
     step = (b - a) / (npts - 1)
     for i in range(npts):
-        t = a + i * step if i < npts - 1 else b
-        for k in range(4):
-            sh = 1.0 if k < 2 else -1.0
-            el = 1.0 if k % 2 == 0 else -1.0
-            terms = _branch_terms(params, P, t, sh, el)
-            f[k, i] = terms[0]
-            if k % 2 == 0:
-                ok[k // 2, i] = abs(terms[1]) <= _REACH
+        _scan_column(params, P, a + i * step if i < npts - 1 else b, f, ok, i)
     for k in range(4):
         everywhere = True
         for i in range(npts):
