@@ -79,12 +79,17 @@ def reach_grid(model, plane, step, R, offset=0.0, progress=None):
     T = np.eye(4)
     T[:3, :3] = R
     T[normal, 3] = offset
-    cells = [(iv, iu) for iv in range(v.size) for iu in range(u.size)]
-    loop = cells if progress is None else progress(cells, len(cells))
-    for iv, iu in loop:
-        T[a, 3], T[b, 3] = u[iu], v[iv]
-        if np.linalg.norm(T[:3, 3] - centre) <= reach:     # beyond it: out of reach
-            counts[iv, iu] = model.ik_all(T).shape[0]
+    iv, iu = np.meshgrid(np.arange(v.size), np.arange(u.size), indexing='ij')
+    Ts = np.repeat(T[None], iv.size, axis=0)
+    Ts[:, a, 3], Ts[:, b, 3] = u[iu.ravel()], v[iv.ravel()]
+    inside = np.linalg.norm(Ts[:, :3, 3] - centre, axis=1) <= reach   # beyond: out of reach
+    cells = np.flatnonzero(inside)
+    # One batch call per block of rows of the grid, so a progress bar can follow.
+    blocks = np.array_split(cells, max(1, min(v.size, cells.size)))
+    loop = blocks if progress is None else progress(blocks, len(blocks))
+    flat = counts.reshape(-1)
+    for block in loop:
+        flat[block] = model.ik_all_many(Ts[block])[1]
     return u, v, counts
 
 

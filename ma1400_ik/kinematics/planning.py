@@ -2,7 +2,7 @@
 Whole-seam planning: one joint path through every IK solution of every pose of a seam.
 
 The seam's N poses make a layered graph. The nodes of waypoint i are every solution of pose i
-within the joint limits, every 2 pi winding included (``RobotModel.ik_all``). An edge joins a
+within the joint limits, every 2 pi winding included (``RobotModel.ik_all_many``). An edge joins a
 node of waypoint i - 1 to a node of waypoint i when no joint moves further than ``max_step``
 (rad). Dynamic programming over the layers finds, exactly, the path with the fewest breaks
 and, among those, the lowest cost: O(N k^2) for k nodes per waypoint, numpy per layer.
@@ -154,7 +154,9 @@ def plan_path(model, Ts, seed=None, max_step=None, cost='max_abs', weights=None)
         return _empty_plan(n, 'invalid_seed', 'The seed must be finite (rad), got %s.'
                            % seed_q.tolist())
     rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
-    layers = [model.ik_all(Ts[i]) if rigid[i] else np.zeros((0, 6)) for i in range(n)]
+    # Every waypoint's solutions in one batch call (a pose that is not rigid has none).
+    Q, counts = model.ik_all_many(Ts)
+    layers = np.split(Q, np.cumsum(counts)[:-1]) if n else []
     choice, breaks, total = solve_layers(layers, seed_q, max_step, cost, w)
     return _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed_q)
 
