@@ -86,6 +86,70 @@ def path_rate(model, repeats=3):
     return best, Qp, ok, path
 
 
+def trap_poses(model, per_family=60):
+    """
+    Poses of the families where the enumeration works hardest (issue 12's trap poses).
+
+    theta5 = 0 and pi, the elbow at full stretch and fold (0 .. 1e-3 rad off), the wrist
+    centre C on axis 1, close pairs (small theta5 with a near-stretched elbow), and a vertical
+    tool over the vertical plane of axis 1 (the xz plane). :return: ndarray (M, 4, 4).
+    """
+    rng = np.random.default_rng(7)
+    g = model.geometry
+    lo, hi = model.qlim[:, 0], model.qlim[:, 1]
+    theta = model.q_to_theta(lo + (hi - lo) * rng.uniform(size=(5 * per_family, 6)))
+    k = per_family
+    theta[:k, 4] = rng.choice([0.0, np.pi], size=k)
+    off = rng.choice([0.0, 1e-7, 1e-5, 1e-3], size=k) * rng.choice([-1.0, 1.0], size=k)
+    theta[k:2 * k, 2] = off - g.beta
+    theta[2 * k:3 * k, 2] = np.pi + off - g.beta
+    theta[3 * k:4 * k, 4] = rng.uniform(-1e-3, 1e-3, size=k)
+    theta[3 * k:4 * k, 2] = rng.uniform(-1e-3, 1e-3, size=k) - g.beta
+    # C on axis 1: the radial coordinate a1 + a2 cos t2 + L cos(t2 + t3 + beta) is zero.
+    for row in theta[4 * k:]:
+        while True:
+            c = -(g.a1 + g.a2 * np.cos(row[1])) / g.L
+            if abs(c) < 0.98:
+                break
+            row[1] = rng.uniform(-np.pi, np.pi)
+        row[2] = rng.choice([-1.0, 1.0]) * np.arccos(c) - g.beta - row[1]
+    Ts = list(model.fk(model.theta_to_q(theta)))
+    down = np.diag([1.0, -1.0, -1.0])
+    for x in np.linspace(-1.2, 1.2, 2 * per_family // 6):
+        for z in np.linspace(0.0, 1.8, 6):
+            T = np.eye(4)
+            T[:3, :3], T[0, 3], T[2, 3] = down, x, z
+            Ts.append(T)
+    return np.array(Ts)
+
+
+def every_times(model, Ts):
+    """ik_all (no limits) time per pose, fastest of PASSES (us)."""
+    times = np.full(len(Ts), np.inf)
+    for _ in range(PASSES):
+        for k, T in enumerate(Ts):
+            t = time.perf_counter()
+            model.ik_all(T, within_limits=False)
+            times[k] = min(times[k], time.perf_counter() - t)
+    return times * 1e6
+
+
+def batch_rate(model, n=20000):
+    """ik_all_many on n random poses: (best poses/s of 3, equal to ik_all pose by pose)."""
+    rng = np.random.default_rng(3)
+    lo, hi = model.qlim[:, 0], model.qlim[:, 1]
+    Ts = model.fk(lo + (hi - lo) * rng.uniform(size=(n, 6)))
+    model.ik_all_many(Ts[:4])
+    best = 0.0
+    for _ in range(3):
+        t = time.perf_counter()
+        S, counts = model.ik_all_many(Ts)
+        best = max(best, n / (time.perf_counter() - t))
+    parts = np.split(S, np.cumsum(counts)[:-1])
+    same = all(np.array_equal(parts[i], model.ik_all(Ts[i])) for i in range(0, n, 50))
+    return best, same
+
+
 def core(model, n):
     """Measure the A/B figures: dict of warm median/p99 (us) and the ik_path rate."""
     Q, Ts, seeds = targets(model, n)
@@ -129,6 +193,19 @@ def bench_arm(name, n):
     row('ik_all (every solution, no limits)', every[0], every[1],
         '%d-%d solutions, mean %.2f' % (counts.min(), counts.max(), counts.mean()))
     figures['every'] = every[:2]
+    traps = trap_poses(model)
+    trap = per_call(lambda T: model.ik_all(T, within_limits=False), traps)
+    times = np.concatenate([every_times(model, Ts), every_times(model, traps)])
+    worst = float(times.max())
+    print('  %-44s median %9.1f us   p99 %9.1f us   worst of these and the random poses %.0f '
+          'us = %.1fx our random median' % ('ik_all on %d trap poses' % len(traps), trap[0],
+                                            trap[1], worst, worst / every[0]))
+    figures['worst'] = worst
+    many_rate, many_ok = batch_rate(model)
+    print('  %-44s %9.0f poses/s   (20,000 random poses; %s ik_all pose by pose on every '
+          '50th)' % ('ik_all_many (batch, one core)', many_rate,
+                     'equal to' if many_ok else 'DIFFERENT FROM'))
+    figures['many'] = many_rate
     rate, Qp, ok, path = path_rate(model)
     pe, oe = pose_errors(model.fk(Qp[ok]), path[ok])
     print('  %-44s %9.0f poses/s   (%d/%d ok, worst FK error %.1e m, %.1e rad; best of 3)'
@@ -311,6 +388,13 @@ def goal_rows(name, f):
     line('ik_all median', '%.1f us' % f['every'][0], 'ssik', None if ssik is None else ssik[0],
          '<= 0.02x', lambda r: r <= 0.02)
     print('  | %-34s | %-12s | %-26s | %-8s | %-10s | %-6s |'
+          % ('ik_all worst (random + traps)', '%.0f us' % f['worst'], 'our ik_all median',
+             '%.1fx' % (f['worst'] / f['every'][0]), '<= 20x',
+             'yes' if f['worst'] <= 20.0 * f['every'][0] else 'NO'))
+    print('  | %-34s | %-12s | %-26s | %-8s | %-10s | %-6s |'
+          % ('ik_all_many (batch)', '%.0f/s' % f['many'], '-', '%.2fx' % (f['many'] / 30000.0),
+             '>= 30k/s', 'yes' if f['many'] >= 3e4 else 'NO'))
+    print('  | %-34s | %-12s | %-26s | %-8s | %-10s | %-6s |'
           % ('ik_path, 10,000-pose seam', '%.0f/s' % f['path'], '-',
              '%.2fx' % (f['path'] / 500000.0), '>= 500k/s', 'yes' if f['path'] >= 5e5 else 'NO'))
 
@@ -386,8 +470,7 @@ def main(argv=None):
     print('ma1400_ik benchmark: one process, this machine (shared: quote medians and ratios)')
     for name in args.robots:
         goal_rows(name, bench_arm(name, args.poses))
-    print('\n  not measured here: the batch ik_all and the trap-pose worst case (the work of '
-          'the enumeration), the node rows (tools/bench_node.py)')
+    print('\n  the node rows: tools/bench_node.py')
     return 0
 
 

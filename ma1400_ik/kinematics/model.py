@@ -212,8 +212,8 @@ class RobotModel:
         T = _pose('T', T)
         ref = self.home if seed is None else _seed(seed)
         if kernels.ENABLED:
-            T = np.ascontiguousarray(T)
-            ref = np.ascontiguousarray(ref)
+            T = _kernel_array(T)
+            ref = _kernel_array(ref)
             if not kernels.is_rigid(T) or _not_finite(ref):
                 return np.zeros((0, 6))
             F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
@@ -259,7 +259,7 @@ class RobotModel:
         if not kernels.ENABLED:
             rows = [self.ik_all(T, ref, within_limits) for T in Ts]
             return (np.concatenate(rows), np.array([r.shape[0] for r in rows], dtype=np.int64))
-        Ts, ref = np.ascontiguousarray(Ts), np.ascontiguousarray(ref)
+        Ts, ref = _kernel_array(Ts), _kernel_array(ref)
         Fs = Ts if self._plain else np.ascontiguousarray(self._flange_pose(Ts))
         counts = np.zeros(N, dtype=np.int64)
         Q = np.empty((_MANY_ROWS_PER_POSE * N + 64, 6))
@@ -474,7 +474,7 @@ class RobotModel:
     def _verified_solutions(self, T):
         """All distinct solutions (wrapped q), FK-verified; plus branches and residuals."""
         if kernels.ENABLED:
-            T = np.ascontiguousarray(T)
+            T = _kernel_array(T)
             F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
             cap = enumeration.CAP_ROWS
             Q, branches, pe, oe = np.empty((cap, 6)), np.empty((cap, 2)), np.empty(cap), \
@@ -649,14 +649,14 @@ class RobotModel:
         :return: IKResult, or None where the Python path must answer (a continuum, or a
             pose the compiled enumeration hands off).
         """
-        T = np.ascontiguousarray(T)
+        T = _kernel_array(T)
         F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
         if math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12:
             return None                      # a continuum: _nearest_continuum_member's
         q, info = np.empty(6), np.empty(3)
         extra = local.q if local is not None else q
-        k = enumeration.nearest(self._kernel_params, F, T, np.ascontiguousarray(ref),
-                                np.ascontiguousarray(extra), local is not None, q, info,
+        k = enumeration.nearest(self._kernel_params, F, T, _kernel_array(ref),
+                                _kernel_array(extra), local is not None, q, info,
                                 DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
         if k < 0:
             return None
@@ -922,6 +922,17 @@ def _geometry_of(dh):
 def _wrap(x):
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - x, TWO_PI)
+
+
+def _kernel_array(x):
+    """
+    Return x as a C-contiguous, writable float64 array (a copy only when needed).
+
+    The compiled enumeration is compiled once per array type; a read-only or strided input
+    would compile (and cache) it all again for that type.
+    """
+    x = np.ascontiguousarray(x)
+    return x if x.flags.writeable else x.copy()
 
 
 def _vector(name, value):
