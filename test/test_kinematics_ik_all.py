@@ -232,16 +232,16 @@ def test_tool_and_base_round_trip():
 
 def test_one_pass_branch_values_match_the_scalar_branch_function():
     """The enumeration's shared four-branch pass computes what branch_scalar computes."""
-    from ma1400_ik.kinematics import offset_wrist
+    from ma1400_ik.kinematics import branch
     model = RobotModel.ma1400()
     g = model.geometry
     rng = np.random.default_rng(11)
     for _ in range(100):
-        P = offset_wrist.pose_floats(model.fk(rng.uniform(-3.0, 3.0, 6)), g)
+        P = branch.pose_floats(model.fk(rng.uniform(-3.0, 3.0, 6)), g)
         t6 = float(rng.uniform(-4.0, 4.0))
-        values = offset_wrist._abs_branch_values(g, P, t6)
-        for (s, e), v in zip(offset_wrist.BRANCHES, values):
-            f, _, K = offset_wrist.branch_scalar(g, P, t6, s, e, angles=True)
+        values = branch._abs_branch_values(g, P, t6)
+        for (s, e), v in zip(branch.BRANCHES, values):
+            f, _, K = branch.branch_scalar(g, P, t6, s, e, angles=True)
             if abs(K) <= 1.0 + 1e-12:
                 assert abs(v - abs(f)) <= 1e-15
             else:

@@ -7,7 +7,7 @@ The paper's method reproduces what the paper reports; the default is exact where
 import math
 
 from conftest import FK_TOL
-from ma1400_ik.kinematics import offset_wrist, paper, RobotModel
+from ma1400_ik.kinematics import branch, paper, RobotModel
 from ma1400_ik.kinematics.model import paper_initial_guess
 import numpy as np
 import pytest
@@ -95,7 +95,7 @@ def test_the_default_method_is_exact_where_the_paper_fails(model, theta5_deg):
 def test_error_function_vanishes_at_the_solution_and_is_limited(model):
     q = np.radians(CASES['case1'])
     theta = model.q_to_theta(q)
-    P = offset_wrist.pose_floats(model.fk(q), model.geometry)
+    P = branch.pose_floats(model.fk(q), model.geometry)
     shoulder, elbow = model.arm_signs(theta)
     e, _ = paper.error_deg(model.geometry, P, math.degrees(theta[5]), shoulder, elbow, 1.0)
     assert abs(e) < 1e-9

@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from . import offset_wrist as ow
+from .branch import _F_TOL, _NEWTON_H
 from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
                       _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL, _kernel,
                       branch_angles, branch_value, fk_residual, flange_floats, is_rigid, TWO_PI)
@@ -56,8 +57,8 @@ _LEVELS = ow._LEVELS
 _MAX_UNDECIDED = ow._MAX_UNDECIDED
 _AXIS_COS, _AXIS_SIN = ow._AXIS_COS, ow._AXIS_SIN
 _AXIS_NEAR = ow._AXIS_NEAR
-_SELECT_TOL, _POLISH_ABOVE, _F_TOL = ow._SELECT_TOL, ow._POLISH_ABOVE, ow._F_TOL
-_NEWTON_H, _GOLDEN, _TOUCH, _DIP_DEPTH = ow._NEWTON_H, ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
+_SELECT_TOL, _POLISH_ABOVE = ow._SELECT_TOL, ow._POLISH_ABOVE
+_GOLDEN, _TOUCH, _DIP_DEPTH = ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
 _SCAN_STEP = ow._SCAN_STEP
 _REACH = 1.0 + 1e-12           # |K| up to this is within reach (as offset_wrist)
 _CAP_INTERVALS = 4096          # undecided intervals of one subdivision level
@@ -74,7 +75,7 @@ _WINDINGS = (-2.0, -1.0, 0.0, 1.0, 2.0)
 
 @_kernel
 def branch_product(params, P, t6):
-    """``g(t6)``: ``offset_wrist.branch_product`` at one theta6 (rad)."""
+    """``g(t6)``: ``branch.branch_product`` at one theta6 (rad)."""
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
@@ -328,7 +329,7 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
 
 @_kernel
 def _abs_branch_values(params, P, t6, out):
-    """|f_b(t6)| of the four branches (inf out of reach): ``offset_wrist._abs_branch_values``."""
+    """|f_b(t6)| of the four branches (inf out of reach): ``branch._abs_branch_values``."""
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
@@ -546,7 +547,7 @@ def _reach_cos(params, P, t6, shoulder):
 @_kernel
 def _branch_phi(params, P, t6, shoulder, phi, theta):
     """
-    f_b at t6 with the elbow set by its signed angle phi (``offset_wrist._branch_scalar_phi``).
+    f_b at t6 with the elbow set by its signed angle phi (``branch._branch_scalar_phi``).
 
     Fills ``theta`` (6,) with the DH angles there. :return: f.
     """

@@ -14,7 +14,7 @@ The kernels read the robot from one float64 array, ``params`` (shape (N_PARAMS,)
 :func:`pack_model` from a ``RobotModel``; the indices are the ``_I_*`` constants below.
 Names as in ``model`` and ``offset_wrist``: ``q`` joint values (rad), ``theta`` DH angles
 (rad), ``T`` a tool pose in the base frame, shape (4, 4), metres, ``P`` the 12 floats
-(u, v, w, c0) of a flange pose (``offset_wrist.pose_floats``).
+(u, v, w, c0) of a flange pose (``branch.pose_floats``).
 
 Compilation is cached on disk: in the package's ``__pycache__`` when the package directory
 is writable, else in ``$NUMBA_CACHE_DIR`` (set here to ``$XDG_CACHE_HOME/ma1400_ik/numba``,
@@ -30,7 +30,7 @@ import warnings
 
 import numpy as np
 
-from . import offset_wrist
+from .branch import _F_TOL, _NEWTON_H
 from .transforms import RIGID_TOLERANCE
 
 #: False when the kernels run as plain Python (MA1400_IK_NO_JIT=1, or numba missing).
@@ -91,8 +91,6 @@ def py_func(kernel):
 
 
 TWO_PI = 2.0 * math.pi
-_NEWTON_H = offset_wrist._NEWTON_H
-_F_TOL = offset_wrist._F_TOL
 #: The warm path keeps a root only below this |f_b| (as ``RobotModel._ik_local``).
 _WARM_F_TOL = 1e-13
 _LOCAL_ITERATIONS = 12
@@ -180,7 +178,7 @@ def _branch_terms(params, P, t6, shoulder, elbow):
 @_kernel
 def branch_value(params, P, t6, shoulder, elbow):
     """
-    ``f_b(t6)`` of branch (shoulder, elbow): ``offset_wrist.branch_scalar`` without angles.
+    ``f_b(t6)`` of branch (shoulder, elbow): ``branch.branch_scalar`` without angles.
 
     :param P: ndarray (12,), the flange pose floats. :return: float.
     """
@@ -189,7 +187,7 @@ def branch_value(params, P, t6, shoulder, elbow):
 
 @_kernel
 def branch_slope(params, P, t6, shoulder, elbow):
-    """Forward-difference derivative of f_b at ``t6`` (step ``offset_wrist._NEWTON_H``)."""
+    """Forward-difference derivative of f_b at ``t6`` (step ``branch._NEWTON_H``)."""
     f0 = branch_value(params, P, t6, shoulder, elbow)
     return (branch_value(params, P, t6 + _NEWTON_H, shoulder, elbow) - f0) / _NEWTON_H
 
@@ -197,7 +195,7 @@ def branch_slope(params, P, t6, shoulder, elbow):
 @_kernel
 def branch_angles(params, P, t6, shoulder, elbow, theta):
     """
-    ``f_b(t6)`` and the DH angles there: ``offset_wrist.branch_scalar(..., angles=True)``.
+    ``f_b(t6)`` and the DH angles there: ``branch.branch_scalar(..., angles=True)``.
 
     :param theta: ndarray (6,), filled with the DH angles (rad).
     :return: (f, K); |K| <= 1 where the branch is reachable.
@@ -235,7 +233,7 @@ def arm_branch(params, theta2, theta3):
 @_kernel
 def local_solve(params, P, t6, shoulder, elbow, max_iterations):
     """
-    Secant search for the root of f_b nearest ``t6`` (``offset_wrist.local_solve``).
+    Secant search for the root of f_b nearest ``t6`` (``warm.local_solve``).
 
     :return: (t6, f, iterations, slope); ``slope`` is the last secant estimate of f_b'.
     """
@@ -319,7 +317,7 @@ def flange_floats(params, F, P):
     """
     Fill ``P`` (12,) with u, v, w and c0 = p - d6 w of the flange pose ``F`` (4, 4).
 
-    The 12 floats of ``offset_wrist.pose_floats``.
+    The 12 floats of ``branch.pose_floats``.
     """
     d6 = params[_I_D6]
     for r in range(3):

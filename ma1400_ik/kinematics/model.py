@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from . import enumeration, kernels, offset_wrist, paper
+from . import branch, enumeration, kernels, offset_wrist, paper, warm
 from .config import parameters_from_yaml
 from .dh import DHTable
 from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
@@ -596,12 +596,12 @@ class RobotModel:
         seed = seed_q.tolist()
         theta_s = [sign[j] * seed[j] + shift[j] for j in range(6)]
         shoulder, elbow = self._arm_branch(theta_s)
-        P = offset_wrist.pose_floats(self._flange_pose(T), g)
-        t6, f, iterations, slope = offset_wrist.local_solve(
+        P = branch.pose_floats(self._flange_pose(T), g)
+        t6, f, iterations, slope = warm.local_solve(
             g, P, theta_s[5], shoulder, elbow)
         if not abs(f) <= 1e-13:
             return None, False
-        f, theta, K = offset_wrist.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
+        f, theta, K = branch.branch_scalar(g, P, t6, shoulder, elbow, angles=True)
         if not -1.0 <= K <= 1.0:
             return None, False
         q = []
@@ -719,9 +719,8 @@ class RobotModel:
         pose = (u, v, w, p - g.d6 * w)
         t_start = float(theta_prev[5])
         guess = t_start + rate * np.arange(1, Ts.shape[0] + 1)
-        t6, f, slope, converged, K = offset_wrist.local_solve_batch(g, pose, guess, shoulder,
-                                                                    elbow)
-        _, theta, _ = offset_wrist.branch_eval(g, pose, t6, shoulder, elbow)
+        t6, f, slope, converged, K = warm.local_solve_batch(g, pose, guess, shoulder, elbow)
+        _, theta, _ = branch.branch_eval(g, pose, t6, shoulder, elbow)
         q = self.joint_sign * (theta - self._theta_shift)
         q = np.unwrap(np.vstack([prev, q]), axis=0)           # the winding nearest the last
         step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
@@ -758,7 +757,7 @@ class RobotModel:
         ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
         ok &= slope != 0.0
         x = np.array(_SAMPLE_FRACTIONS)[:, None] * (2.0 * step + _SAMPLE_EXTRA)
-        fx = offset_wrist.branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
+        fx = branch.branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
         ok &= np.all(np.abs(fx - slope * x) <= _LINEAR_TOL * np.abs(slope * x), axis=0)
         return ok
 
@@ -822,7 +821,7 @@ class RobotModel:
             return False
         window = 2.0 * step + _SAMPLE_EXTRA
         for x in (a * window for a in _SAMPLE_FRACTIONS):
-            fx = offset_wrist.branch_scalar(g, P, t6 + x, shoulder, elbow)
+            fx = branch.branch_scalar(g, P, t6 + x, shoulder, elbow)
             if abs(fx - slope * x) > _LINEAR_TOL * abs(slope * x):
                 return False
         return True
@@ -857,7 +856,7 @@ class RobotModel:
             shoulder, elbow = guess_branch[i]
             wrist = 1.0 if math.sin(guess_theta[i, 4]) >= 0.0 else -1.0
             guess = math.degrees(guess_theta[i, 5])
-        P = offset_wrist.pose_floats(T_f, g)
+        P = branch.pose_floats(T_f, g)
         theta, iterations, err = paper.solve(g, P, guess, shoulder, elbow, wrist)
         if theta is None:
             return IKResult.failure('not_converged', "The paper's method did not converge "
@@ -881,7 +880,7 @@ def spherical_guesses(geom, T_base_flange):
 
     :return: (theta, branch) as ``offset_wrist.solve_all``.
     """
-    sph = offset_wrist.Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
+    sph = branch.Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
     return offset_wrist.solve_all(sph, T_base_flange)
 
 
@@ -916,7 +915,7 @@ def _geometry_of(dh):
         if getattr(dh, col)[i] < 0.0:
             raise ValueError('unsupported geometry: %s%d must be >= 0, got %r'
                              % (col, i + 1, getattr(dh, col)[i]))
-    return offset_wrist.Geometry(dh.a[0], dh.a[1], dh.a[2], dh.a[4], dh.d[0], dh.d[3], dh.d[5])
+    return branch.Geometry(dh.a[0], dh.a[1], dh.a[2], dh.a[4], dh.d[0], dh.d[3], dh.d[5])
 
 
 def _wrap(x):

@@ -7,15 +7,13 @@ a6 = 0. Everything here works on the flange pose ``T_base_flange`` whose columns
 
 The one-variable formulation
 ----------------------------
-For a trial ``t6`` the x axis of frame 5 is ``x5 = cos(t6) u - sin(t6) v`` and the origin of
-frame 4 is ``C(t6) = p - d6 w - a5 x5``; C fixes theta1..3 up to four arm branches (shoulder
-front/back, elbow up/down). The pose is reached exactly iff the joint-4 axis ``z3`` (set by
-theta1..3) is perpendicular to ``z4 = x5 x w``::
+For a trial ``t6`` the wrist centre C (origin of frame 4) fixes theta1..3 up to four arm
+branches, and the pose is reached exactly iff the branch function ``f_b(t6) = z3 . (x5 x w)``
+vanishes; ``branch`` holds f_b in all its forms. theta4 and theta5 then follow from z4 and x5
+seen in frame 3, and theta6 = t6.
 
-    f_b(t6) = z3(t6) . (x5(t6) x w) = 0          (one smooth function per branch b)
-
-f_b has no atan2 jumps and no division by sin(theta5). theta4 and theta5 then follow from z4
-and x5 seen in frame 3, and theta6 = t6.
+This module is the numpy/Python enumeration: the reference the compiled one
+(``enumeration``) is tested against, and the path for the poses that one hands off.
 
 Every solution at once
 ----------------------
@@ -47,19 +45,18 @@ import math
 
 import numpy as np
 
-#: Shoulder (front = +1, back = -1) and elbow (up = +1, down = -1) signs of the four branches.
-BRANCHES = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+from .branch import (_abs_branch_values, _as_floats, _branch_scalar_phi, _branch_terms,
+                     _F_TOL, _NEWTON_H, _reach_cos, branch_eval, branch_product,
+                     branch_scalar, BRANCHES, pose_vectors)
+
 
 _N_SAMPLES = 32          # FFT length; g has degree 10, so 11..21 hold only rounding noise
 _POLY_DEGREE = 10
 _CIRCLE_TOL = 1e-2       # |log|z|| below this makes a root a candidate (verification decides)
 _SELECT_TOL = 5e-2       # |f_b| below this at a candidate: polish that branch
-_F_TOL = 1e-14           # |f_b| at which polishing stops
 _POLISH_ABOVE = 1e-12    # candidates with a larger |f_b| are polished
-_NEWTON_H = 1e-7         # forward-difference step for f_b' (rad)
 _SHOULDERS = np.array([b[0] for b in BRANCHES], dtype=float)[:, None]
 _ELBOWS = np.array([b[1] for b in BRANCHES], dtype=float)[:, None]
-_SHOULDER_PAIR = np.array([[1.0], [-1.0]])
 _GRID = 512              # grid for isolating the real roots of g
 _SAMPLE_T6 = 2.0 * np.pi * np.arange(_N_SAMPLES) / _N_SAMPLES
 _K = np.arange(_POLY_DEGREE + 1, dtype=float)
@@ -104,164 +101,6 @@ _TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a do
 _DIP_DEPTH = 1e-6        # a local minimum of |f_b| on a scan grid below this is refined
 _AXIS_ROOTS = np.array([[1.0], [1.0], [-1.0], [-1.0]])
 _AXIS_ELBOWS = np.array([[1.0], [-1.0], [1.0], [-1.0]])
-
-
-class Geometry:
-    """
-    The lengths the solver needs, taken from a DH table of the supported family.
-
-    :param a1, a2, a3, a5, d1, d4, d6: floats, metres.
-    """
-
-    def __init__(self, a1, a2, a3, a5, d1, d4, d6):
-        self.a1, self.a2, self.a3, self.a5 = float(a1), float(a2), float(a3), float(a5)
-        self.d1, self.d4, self.d6 = float(d1), float(d4), float(d6)
-        self.L = math.hypot(self.a3, self.d4)
-        self.beta = math.atan2(self.d4, self.a3)
-        self.cos_beta, self.sin_beta = math.cos(self.beta), math.sin(self.beta)
-        self.k_sub = self.a2 ** 2 + self.L ** 2
-        self.k_div = 2.0 * self.a2 * self.L
-
-    @property
-    def spherical(self):
-        """Tell whether a5 = 0: then the wrist is spherical and the closed form applies."""
-        return self.a5 == 0.0
-
-
-def pose_vectors(T_base_flange, geom):
-    """
-    Split a flange pose into the solver's inputs.
-
-    :param T_base_flange: ndarray, shape (4, 4).
-    :return: tuple (u, v, w, c0) of ndarrays, shape (3,); ``c0 = p - d6 w`` (m).
-    """
-    u, v, w = T_base_flange[:3, 0], T_base_flange[:3, 1], T_base_flange[:3, 2]
-    return u, v, w, T_base_flange[:3, 3] - geom.d6 * w
-
-
-# --------------------------------------------------------------------------------------------
-# Vectorised branch evaluation (numpy); used for enumeration and batches.
-# --------------------------------------------------------------------------------------------
-
-def _branch_terms(geom, pose, t6, shoulder, elbow, phi=None, theta1=None):
-    """
-    Shared intermediate quantities of branch (shoulder, elbow) at ``t6``.
-
-    ``t6``, ``shoulder`` and ``elbow`` broadcast together (shape S); vectors are returned as
-    (x, y, z) tuples of arrays of shape S. Outside the reach (|K| > 1) the elbow square root
-    is clipped to 0 and the caller's ``reachable`` flag says so. With ``phi`` (signed elbow
-    angle, theta3 + beta) the elbow is set from it instead of from K(t6): near full stretch
-    acos(K) cannot resolve small elbow angles, and there C barely depends on phi.
-    With ``theta1`` the arm plane is given instead of taken from C (``shoulder`` is then
-    ignored): ``r`` is the signed radial coordinate of C in that plane, which is how the
-    solutions with C on or near axis 1 are resolved.
-    """
-    u, v, w, c0 = pose
-    ct, st = np.cos(t6), np.sin(t6)
-    x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
-    C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
-    rho = np.hypot(C[0], C[1])
-    if theta1 is None:
-        r = shoulder * rho
-    else:
-        r = np.cos(theta1) * C[0] + np.sin(theta1) * C[1]
-    Px = r - geom.a1
-    Py = geom.d1 - C[2]
-    P2 = Px * Px + Py * Py
-    K = (P2 - geom.k_sub) / geom.k_div
-    if phi is None:
-        sigma = elbow * np.sqrt(np.clip(1.0 - K * K, 0.0, None))
-        X = geom.a2 * K + geom.L
-        norm = P2
-    else:
-        sigma, K = np.sin(phi), np.cos(phi)
-        X = geom.a2 * K + geom.L
-        norm = np.sqrt(P2 * (geom.k_sub + geom.k_div * K))
-    # exp(i (theta2 + theta3)) = (Px + i Py)(a2 K + L + i a2 sigma) exp(-i beta) / |P|^2.
-    Y = geom.a2 * sigma
-    n_cos = Px * X - Py * Y
-    n_sin = Px * Y + Py * X
-    c23_num = n_cos * geom.cos_beta + n_sin * geom.sin_beta
-    s23_num = n_sin * geom.cos_beta - n_cos * geom.sin_beta
-    P2 = norm
-    z4 = (x5[1] * w[2] - x5[2] * w[1], x5[2] * w[0] - x5[0] * w[2],
-          x5[0] * w[1] - x5[1] * w[0])
-    return C, rho, r, K, sigma, P2, c23_num, s23_num, x5, z4
-
-
-def branch_product(geom, pose, t6):
-    """
-    ``g(t6) = prod_b F_b(t6)``, with ``F_b = r |P|^2 f_b``: all square roots cancel.
-
-    Per shoulder, ``F = F0 + sigma F1`` with sigma the elbow square root, so the product
-    over the two elbows is ``F0^2 - (1 - K^2) F1^2``, real even outside the reach.
-
-    :param t6: ndarray, shape (M,), rad.
-    :return: ndarray, shape (M,).
-    """
-    u, v, w, c0 = pose
-    ct, st = np.cos(t6), np.sin(t6)
-    x5 = (ct * u[0] - st * v[0], ct * u[1] - st * v[1], ct * u[2] - st * v[2])
-    C = (c0[0] - geom.a5 * x5[0], c0[1] - geom.a5 * x5[1], c0[2] - geom.a5 * x5[2])
-    z4 = (x5[1] * w[2] - x5[2] * w[1], x5[2] * w[0] - x5[0] * w[2],
-          x5[0] * w[1] - x5[1] * w[0])
-    Q = C[0] * z4[0] + C[1] * z4[1]
-    r = np.hypot(C[0], C[1]) * _SHOULDER_PAIR          # (2, M): front, back
-    Px = r - geom.a1
-    Py = geom.d1 - C[2]
-    K = (Px * Px + Py * Py - geom.k_sub) / geom.k_div
-    alpha = Px * geom.cos_beta + Py * geom.sin_beta
-    gamma = Py * geom.cos_beta - Px * geom.sin_beta
-    F0 = (geom.a2 * K + geom.L) * (gamma * Q + r * alpha * z4[2])
-    F1 = geom.a2 * (alpha * Q - r * gamma * z4[2])
-    pair = F0 * F0 - (1.0 - K * K) * F1 * F1
-    return pair[0] * pair[1]
-
-
-def branch_eval(geom, pose, t6, shoulder, elbow, angles=True, phi=None, theta1=None):
-    """
-    ``f_b(t6)`` and the DH angles of branch (shoulder, elbow).
-
-    :param t6: ndarray, shape S (rad); ``shoulder``, ``elbow``: +-1, broadcast to S.
-    :param phi: optional signed elbow angle (rad), replacing acos(K) (see _branch_terms).
-    :param theta1: optional arm-plane angle (rad), replacing atan2(C_y, C_x); it broadcasts
-        with t6 (see _branch_terms).
-    :return: (f, theta, reachable): shapes S, S + (6,), S. ``theta`` is exact for the
-        pose when f = 0 and ``reachable``. Without ``angles``, only f.
-    """
-    t6 = np.asarray(t6, dtype=float)
-    C, rho, r, K, sigma, P2, c23n, s23n, x5, z4 = _branch_terms(
-        geom, pose, t6, shoulder, elbow, phi, theta1)
-    if theta1 is None:
-        safe = rho > 1e-300
-        inv_rho = shoulder / np.where(safe, rho, 1.0)
-        c1 = np.where(safe, C[0] * inv_rho, 1.0)
-        s1 = np.where(safe, C[1] * inv_rho, 0.0)
-    else:
-        c1, s1 = np.cos(theta1) + 0.0 * t6, np.sin(theta1) + 0.0 * t6
-    c23 = c23n / P2
-    s23 = s23n / P2
-    f = -c23 * z4[2] - s23 * (c1 * z4[0] + s1 * z4[1])
-    if not angles:
-        return f
-    # x3 = (c1 c23, s1 c23, -s23), y3 = (s1, -c1, 0), z3 = (-c1 s23, -s1 s23, -c23).
-    theta1 = np.arctan2(s1, c1)
-    theta3 = np.arctan2(sigma, K) - geom.beta
-    theta23 = np.arctan2(s23, c23)
-    z4_x3 = c23 * (c1 * z4[0] + s1 * z4[1]) - s23 * z4[2]
-    z4_y3 = s1 * z4[0] - c1 * z4[1]
-    theta4 = np.arctan2(z4_x3, -z4_y3)
-    c4, s4 = np.cos(theta4), np.sin(theta4)
-    x5_x3 = c23 * (c1 * x5[0] + s1 * x5[1]) - s23 * x5[2]
-    x5_y3 = s1 * x5[0] - c1 * x5[1]
-    x5_z3 = -s23 * (c1 * x5[0] + s1 * x5[1]) - c23 * x5[2]
-    theta5 = np.arctan2(x5_z3, c4 * x5_x3 + s4 * x5_y3)
-    theta = np.stack([theta1, theta23 - theta3, theta3, theta4, theta5,
-                      np.broadcast_to(t6, theta1.shape)], axis=-1)
-    reachable = np.abs(K) <= 1.0 + 1e-12
-    if phi is not None:
-        reachable = np.ones_like(f, dtype=bool)
-    return f, theta, reachable
 
 
 def _candidate_t6(geom, pose):
@@ -607,33 +446,6 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401)
     return found
 
 
-def _reach_cos(geom, P, t6, shoulder):
-    """Return the elbow cosine K of one shoulder at t6 (plain Python; |K| > 1: no reach)."""
-    _, _, _, _, _, Cz, rho, _, _, _ = _frame5(geom, P, t6)
-    Px = shoulder * rho - geom.a1
-    Py = geom.d1 - Cz
-    return (Px * Px + Py * Py - geom.k_sub) / geom.k_div
-
-
-def _branch_scalar_phi(geom, P, t6, shoulder, phi):
-    """f_b at t6 with the elbow set by its signed angle phi: branch_eval's phi, in Python."""
-    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
-    if rho > 1e-300:
-        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    Px = shoulder * rho - geom.a1
-    Py = geom.d1 - Cz
-    K = math.cos(phi)
-    X = geom.a2 * K + geom.L
-    Y = geom.a2 * math.sin(phi)
-    norm = math.sqrt((Px * Px + Py * Py) * (geom.k_sub + geom.k_div * K))
-    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-    c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / norm
-    s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / norm
-    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
-
-
 def axis_windows(geom, pose, near=_AXIS_NEAR):
     """
     Find the theta6 intervals where C (origin of frame 4) passes within ``near`` of axis 1.
@@ -948,39 +760,6 @@ def _assign_and_polish(geom, pose, t):
             np.array(branches, dtype=float).reshape(-1, 2), np.array(unresolved))
 
 
-def _abs_branch_values(geom, P, t6):
-    """
-    |f_b(t6)| of the four branches in BRANCHES order (inf where out of reach), in one pass.
-
-    The same formulas as :func:`branch_scalar`, sharing what the branches have in common.
-    """
-    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
-    if rho > 1e-300:
-        c1, s1 = Cx / rho, Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    radial = c1 * z4x + s1 * z4y          # for the front shoulder; the back one negates it
-    out = []
-    Py = geom.d1 - Cz
-    for shoulder in (1.0, -1.0):
-        Px = shoulder * rho - geom.a1
-        P2 = Px * Px + Py * Py
-        K = (P2 - geom.k_sub) / geom.k_div
-        reachable = abs(K) <= 1.0 + 1e-12
-        root = math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
-        X = geom.a2 * K + geom.L
-        for elbow in (1.0, -1.0):
-            if not reachable:
-                out.append(math.inf)
-                continue
-            Y = geom.a2 * elbow * root
-            n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-            c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / P2
-            s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / P2
-            out.append(abs(-shoulder * s23 * radial - c23 * z4z))
-    return out
-
-
 def _polish_scalar(geom, P, t, sh, el, iterations=4):
     """Safeguarded Newton on one f_b (forward-difference slope, steps within 1e-2 rad)."""
     f = branch_scalar(geom, P, t, sh, el)
@@ -1032,134 +811,3 @@ def _solve_spherical(geom, pose):
             thetas.append([th1, th2, th3, th4, th5, th6])
             branches.append([s, e])
     return np.array(thetas).reshape(-1, 6), np.array(branches, dtype=float).reshape(-1, 2)
-
-
-# --------------------------------------------------------------------------------------------
-# Scalar branch evaluation (plain Python floats); the warm-start hot path.
-# --------------------------------------------------------------------------------------------
-
-def pose_floats(T_base_flange, geom):
-    """Return the 12 floats (u, v, w, c0) of a flange pose, for the scalar functions."""
-    m = T_base_flange.tolist()
-    wx, wy, wz = m[0][2], m[1][2], m[2][2]
-    return (m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], wx, wy, wz,
-            m[0][3] - geom.d6 * wx, m[1][3] - geom.d6 * wy, m[2][3] - geom.d6 * wz)
-
-
-def _as_floats(pose):
-    """Return the 12 floats of :func:`pose_floats` from the vectors of :func:`pose_vectors`."""
-    return tuple(float(x) for vec in pose for x in vec.tolist())
-
-
-def _frame5(geom, P, t6):
-    """
-    Compute what every branch shares at ``t6`` (plain Python): x5, centre C, |C_xy|, z4.
-
-    :param P: the 12 floats of :func:`pose_floats`.
-    :return: (x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z).
-    """
-    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
-    a5 = geom.a5
-    Cx, Cy, Cz = cx - a5 * x5x, cy - a5 * x5y, cz - a5 * x5z
-    return (x5x, x5y, x5z, Cx, Cy, Cz, math.hypot(Cx, Cy),
-            x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx)
-
-
-def branch_scalar(geom, P, t6, shoulder, elbow, angles=False):
-    """
-    ``f_b(t6)`` for one branch in plain Python; the same formulas as :func:`branch_eval`.
-
-    :param P: the 12 floats of :func:`pose_floats`.
-    :return: f (float); with ``angles``, (f, [theta1..theta6], K) where |K| <= 1 is reachable.
-    """
-    x5x, x5y, x5z, Cx, Cy, Cz, rho, z4x, z4y, z4z = _frame5(geom, P, t6)
-    if rho > 1e-300:
-        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    Px = shoulder * rho - geom.a1
-    Py = geom.d1 - Cz
-    P2 = Px * Px + Py * Py
-    K = (P2 - geom.k_sub) / geom.k_div
-    sigma = elbow * math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
-    X = geom.a2 * K + geom.L
-    Y = geom.a2 * sigma
-    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-    c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / P2
-    s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / P2
-    f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
-    if not angles:
-        return f
-    theta3 = math.atan2(sigma, min(max(K, -1.0), 1.0)) - geom.beta
-    # x3 = (c1 c23, s1 c23, -s23), y3 = (s1, -c1, 0), z3 = (-c1 s23, -s1 s23, -c23).
-    theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
-    c4, s4 = math.cos(theta4), math.sin(theta4)
-    x4x, x4y, x4z = c4 * c1 * c23 + s4 * s1, c4 * s1 * c23 - s4 * c1, -c4 * s23
-    theta5 = math.atan2(-(x5x * c1 * s23 + x5y * s1 * s23 + x5z * c23),
-                        x5x * x4x + x5y * x4y + x5z * x4z)
-    theta = [math.atan2(s1, c1), math.atan2(s23, c23) - theta3, theta3, theta4, theta5, t6]
-    return f, theta, K
-
-
-def local_solve(geom, P, t6, shoulder, elbow, max_iterations=12):
-    """
-    Secant search for the root of f_b nearest ``t6`` along one branch.
-
-    :return: (t6, f, iterations, slope): ``f`` is the residual at the returned ``t6`` and
-        ``slope`` the last secant estimate of f_b' there (0 when unknown).
-    """
-    t0, f0 = t6, branch_scalar(geom, P, t6, shoulder, elbow)
-    t1 = t0 + _NEWTON_H
-    f1 = branch_scalar(geom, P, t1, shoulder, elbow)
-    if abs(f0) <= _F_TOL:
-        return t0, f0, 0, (f1 - f0) / _NEWTON_H
-    for it in range(1, max_iterations + 1):
-        if f1 == f0:
-            return t1, f1, it, 0.0
-        slope = (f1 - f0) / (t1 - t0)
-        step = -f1 / slope
-        if step > 0.05:
-            step = 0.05
-        elif step < -0.05:
-            step = -0.05
-        t0, f0 = t1, f1
-        t1 = t1 + step
-        f1 = branch_scalar(geom, P, t1, shoulder, elbow)
-        if abs(f1) <= _F_TOL:
-            return t1, f1, it, slope
-    return t1, f1, max_iterations, 0.0
-
-
-def local_solve_batch(geom, pose, t6, shoulder, elbow, max_iterations=20):
-    """
-    :func:`local_solve` for many poses at once, all on one branch (numpy).
-
-    :param pose: :func:`pose_vectors`-like tuple whose vectors have shape (3, n): pose j in
-        column j. :param t6: ndarray (n,), the starting guesses (rad).
-    :return: (t6, f, slope, converged, K): ndarrays (n,); ``slope`` is the last secant
-        estimate of f_b' (as ``local_solve`` returns it) and K the elbow cosine at t6.
-    """
-    t0 = np.array(t6, dtype=float)
-    f0 = branch_eval(geom, pose, t0, shoulder, elbow, angles=False)
-    t1 = t0 + _NEWTON_H
-    f1 = branch_eval(geom, pose, t1, shoulder, elbow, angles=False)
-    done = np.abs(f0) <= _F_TOL
-    t_out, f_out, slope_out = t0.copy(), f0.copy(), (f1 - f0) / _NEWTON_H
-    for _ in range(max_iterations):
-        if np.all(done):
-            break
-        denom = t1 - t0
-        slope = (f1 - f0) / np.where(denom != 0.0, denom, 1.0)
-        step = np.clip(-f1 / np.where(slope != 0.0, slope, 1.0), -0.05, 0.05)
-        t0, f0 = t1, f1
-        t1 = t1 + np.where(done | (slope == 0.0), 0.0, step)
-        f1 = branch_eval(geom, pose, t1, shoulder, elbow, angles=False)
-        new = ~done & (np.abs(f1) <= _F_TOL) & (slope != 0.0)
-        t_out = np.where(new, t1, t_out)
-        f_out = np.where(new, f1, f_out)
-        slope_out = np.where(new, slope, slope_out)
-        done |= new
-    K = _branch_terms(geom, pose, t_out, shoulder, elbow)[3]
-    return t_out, f_out, slope_out, done, K

@@ -23,7 +23,7 @@ def inverse_given_t6(geom, P, t6g_deg, shoulder, elbow, wrist):
     """
     Eqs. (4)-(13) for one guess.
 
-    :param P: the 12 floats of ``offset_wrist.pose_floats``.
+    :param P: the 12 floats of ``branch.pose_floats``.
     :param t6g_deg: guess of theta6 (deg), any real value.
     :param shoulder, elbow, wrist: +-1 branch signs (wrist = sign of theta5).
     :return: (inv_g_deg, theta) with theta the six DH angles (rad), or (nan, None) when

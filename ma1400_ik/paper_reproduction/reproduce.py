@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..kinematics import offset_wrist, paper
+from ..kinematics import branch, paper
 from ..kinematics.model import paper_initial_guess
 
 #: The paper's ten cases (theta1..theta6, deg). OCR lost some signs; these are the readings
@@ -49,11 +49,11 @@ def error_curve(model, case, t6g_deg):
     theta = model.q_to_theta(q)
     shoulder, elbow = model.arm_signs(theta)
     wrist = 1.0 if math.sin(theta[4]) >= 0.0 else -1.0
-    P = offset_wrist.pose_floats(model.flange_pose(T), model.geometry)
+    P = branch.pose_floats(model.flange_pose(T), model.geometry)
     e = np.array([paper.error_deg(model.geometry, P, t, shoulder, elbow, wrist)[0]
                   for t in t6g_deg])
-    f = np.array([offset_wrist.branch_scalar(model.geometry, P, math.radians(t), shoulder,
-                                             elbow) for t in t6g_deg])
+    f = np.array([branch.branch_scalar(model.geometry, P, math.radians(t), shoulder, elbow)
+                  for t in t6g_deg])
     return e, np.degrees(np.arcsin(np.clip(f, -1.0, 1.0)))
 
 
