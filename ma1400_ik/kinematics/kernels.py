@@ -264,7 +264,7 @@ def locally_unique(params, P, t6, shoulder, elbow, K, step, slope):
     """
     Certify that no other solution lies within ``step`` (rad) of the seed.
 
-    The three tests and their bounds are ``RobotModel._locally_unique``'s.
+    The three tests and their bounds are ``warm.locally_unique``'s.
 
     :return: bool.
     """

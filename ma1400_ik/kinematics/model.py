@@ -37,13 +37,6 @@ MERGE_NOISE = 1e-14
 LIMIT_SLACK = 1e-9
 #: The warm-start fast path is used only within this distance (rad) of the seed.
 WARM_RADIUS = 0.25
-# The warm certificate (_locally_unique and its batch twin): the separation its bounds prove
-# is 2 step + _CERT_SLACK; the sampled same-branch check looks _SAMPLE_EXTRA further and
-# wants f_b within _LINEAR_TOL of its tangent line at these fractions of its window.
-_CERT_SLACK = 1e-6
-_SAMPLE_EXTRA = 0.02
-_SAMPLE_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
-_LINEAR_TOL = 0.5
 #: ik_path solves blocks of this many poses at once, doubling while the path stays smooth.
 _BLOCK_MIN, _BLOCK_MAX = 8, 256
 #: ik_all_many's first output buffer holds this many rows per pose (it grows when full).
@@ -104,8 +97,9 @@ class RobotModel:
         self._shift_list = self._theta_shift.tolist()
         self._lo_list = (self.qlim[:, 0] - LIMIT_SLACK).tolist()
         self._hi_list = (self.qlim[:, 1] + LIMIT_SLACK).tolist()
-        self._kernel_params = kernels.pack_model(self, WARM_RADIUS, _CERT_SLACK, _SAMPLE_EXTRA,
-                                                 _LINEAR_TOL, _SAMPLE_FRACTIONS)
+        self._kernel_params = kernels.pack_model(self, WARM_RADIUS, warm.CERT_SLACK,
+                                                 warm.SAMPLE_EXTRA, warm.LINEAR_TOL,
+                                                 warm.SAMPLE_FRACTIONS)
 
     # ---------------------------------------------------------------------------- builders
 
@@ -623,8 +617,8 @@ class RobotModel:
             return None, False
         result = IKResult(True, q, 'success', iterations, float(pe), float(oe),
                           'Solved by a warm start from the seed.', None)
-        certified = step <= WARM_RADIUS and self._locally_unique(g, P, t6, shoulder, elbow, K,
-                                                                 step, slope)
+        certified = step <= WARM_RADIUS and warm.locally_unique(g, P, t6, shoulder, elbow, K,
+                                                                step, slope)
         return result, certified
 
     # ------------------------------------------------------------- the compiled warm path
@@ -698,7 +692,7 @@ class RobotModel:
         ``rate`` rad per pose), then per pose the warm path's acceptance: converged, within
         the limits at the winding nearest the previous pose's solution, on the same branch,
         FK-verified, within ``WARM_RADIUS`` and ``max_step`` of the previous solution, and
-        certified nearest to it by ``_locally_unique``'s tests. Each accepted solution is
+        certified nearest to it by ``warm.locally_unique``'s tests. Each accepted solution is
         therefore exactly the chain's answer for its pose.
 
         :param Ts: ndarray (n, 4, 4), rigid tool poses. :param prev: ndarray (6,), the
@@ -736,30 +730,9 @@ class RobotModel:
         good &= (np.where(elbow_sin >= 0.0, 1.0, -1.0) == elbow)
         pe, oe = pose_errors(self.fk(q), Ts)
         good &= (pe <= self.tolerance) & (oe <= self.tolerance)
-        good &= self._locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
+        good &= warm.locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
         k = int(np.argmin(good)) if not good.all() else good.size
         return q[:k], t6[:k], t_start
-
-    @staticmethod
-    def _locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope):
-        """:meth:`_locally_unique` for many poses of one branch (numpy); bool (n,)."""
-        margin = 2.0 * step + _CERT_SLACK
-        u, v, w, c0 = pose
-        ct, st = np.cos(t6), np.sin(t6)
-        C = [c0[i] - g.a5 * (ct * u[i] - st * v[i]) for i in range(3)]
-        rho = np.hypot(C[0], C[1])
-        moved = g.a5 * margin
-        ok = (moved < rho) & (np.pi - np.arcsin(np.minimum(moved / rho, 1.0)) >= margin)
-        radial = shoulder * rho - g.a1
-        dK = (2.0 * np.hypot(radial, g.d1 - C[2]) * moved + moved * moved) / g.k_div
-        phi_min = np.arccos(np.minimum(1.0, K + dK))
-        phi_max = np.arccos(np.maximum(-1.0, K - dK))
-        ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
-        ok &= slope != 0.0
-        x = np.array(_SAMPLE_FRACTIONS)[:, None] * (2.0 * step + _SAMPLE_EXTRA)
-        fx = branch.branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
-        ok &= np.all(np.abs(fx - slope * x) <= _LINEAR_TOL * np.abs(slope * x), axis=0)
-        return ok
 
     def _residual(self, q, T):
         """FK residual (m, rad) of one configuration; plain Python when there is no tool/base."""
@@ -784,47 +757,6 @@ class RobotModel:
                  + r02 * t02 + r12 * t12 + r22 * t22)
         sin_angle = 0.5 * math.sqrt((d21 - d12) ** 2 + (d02 - d20) ** 2 + (d10 - d01) ** 2)
         return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
-
-    @staticmethod
-    def _locally_unique(g, P, t6, shoulder, elbow, K, step, slope):
-        """
-        Check that no other solution lies within ``step`` (rad, every joint) of the seed.
-
-        Such a solution would be within 2 step of this one in every joint, so its theta6 lies
-        in the window ``|t6' - t6| < w = 2 step``, over which C moves by at most a5 w:
-
-        - other shoulder: theta1 differs by pi less the angle a5 w subtends at axis 1;
-        - other elbow: theta3 differs by phi + phi' (or 2 pi minus it), with the elbow angle
-          phi' bounded through |dK| <= (2 |P| a5 w + (a5 w)^2) / (2 a2 L);
-        - same branch: f_b stays within 50 % of its tangent line at four points of the window
-          (a sampled check, not a bound).
-        """
-        # 2 step (plus a hair for rounding) is both the theta6 window of the two bounds and
-        # the separation they must prove; the sampled same-branch check looks wider.
-        margin = 2.0 * step + _CERT_SLACK
-        ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
-        ct, st = math.cos(t6), math.sin(t6)
-        Cx = cx - g.a5 * (ct * ux - st * vx)
-        Cy = cy - g.a5 * (ct * uy - st * vy)
-        Cz = cz - g.a5 * (ct * uz - st * vz)
-        rho = math.hypot(Cx, Cy)
-        moved = g.a5 * margin
-        if not moved < rho or math.pi - math.asin(moved / rho) < margin:
-            return False
-        radial = shoulder * rho - g.a1
-        dK = (2.0 * math.hypot(radial, g.d1 - Cz) * moved + moved * moved) / g.k_div
-        phi_min = math.acos(min(1.0, K + dK))
-        phi_max = math.acos(max(-1.0, K - dK))
-        if 2.0 * phi_min < margin or 2.0 * math.pi - 2.0 * phi_max < margin:
-            return False
-        if slope == 0.0:      # the secant's last slope estimate of f_b' at t6
-            return False
-        window = 2.0 * step + _SAMPLE_EXTRA
-        for x in (a * window for a in _SAMPLE_FRACTIONS):
-            fx = branch.branch_scalar(g, P, t6 + x, shoulder, elbow)
-            if abs(fx - slope * x) > _LINEAR_TOL * abs(slope * x):
-                return False
-        return True
 
     def _check_step(self, result, seed_q, max_step):
         if max_step is None or seed_q is None:

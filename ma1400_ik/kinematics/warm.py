@@ -1,13 +1,27 @@
 """
-The warm start in plain Python and numpy: the secant search along the seed's branch.
+The warm start in plain Python and numpy: the secant search and the certificate.
 
-``RobotModel`` runs the compiled twins of these (``kernels.local_solve``) by default; these
-are the reference the kernels are tested against (``kernels.ENABLED = False`` runs them).
+The secant search follows the seed's branch to the nearest root; the certificate proves no
+other solution is nearer the seed.
+
+``RobotModel`` runs the compiled twins of these (``kernels.local_solve``,
+``kernels.locally_unique``) by default; these are the reference the kernels are tested
+against (``kernels.ENABLED = False`` runs them).
 """
+
+import math
 
 import numpy as np
 
 from .branch import _branch_terms, _F_TOL, _NEWTON_H, branch_eval, branch_scalar
+
+# The warm certificate (locally_unique and its batch twin): the separation its bounds prove
+# is 2 step + CERT_SLACK; the sampled same-branch check looks SAMPLE_EXTRA further and
+# wants f_b within LINEAR_TOL of its tangent line at these fractions of its window.
+CERT_SLACK = 1e-6
+SAMPLE_EXTRA = 0.02
+SAMPLE_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
+LINEAR_TOL = 0.5
 
 
 def local_solve(geom, P, t6, shoulder, elbow, max_iterations=12):
@@ -70,3 +84,65 @@ def local_solve_batch(geom, pose, t6, shoulder, elbow, max_iterations=20):
         done |= new
     K = _branch_terms(geom, pose, t_out, shoulder, elbow)[3]
     return t_out, f_out, slope_out, done, K
+
+
+def locally_unique(g, P, t6, shoulder, elbow, K, step, slope):
+    """
+    Check that no other solution lies within ``step`` (rad, every joint) of the seed.
+
+    Such a solution would be within 2 step of this one in every joint, so its theta6 lies
+    in the window ``|t6' - t6| < w = 2 step``, over which C moves by at most a5 w:
+
+    - other shoulder: theta1 differs by pi less the angle a5 w subtends at axis 1;
+    - other elbow: theta3 differs by phi + phi' (or 2 pi minus it), with the elbow angle
+      phi' bounded through |dK| <= (2 |P| a5 w + (a5 w)^2) / (2 a2 L);
+    - same branch: f_b stays within 50 % of its tangent line at four points of the window
+      (a sampled check, not a bound).
+    """
+    # 2 step (plus a hair for rounding) is both the theta6 window of the two bounds and
+    # the separation they must prove; the sampled same-branch check looks wider.
+    margin = 2.0 * step + CERT_SLACK
+    ux, uy, uz, vx, vy, vz, wx, wy, wz, cx, cy, cz = P
+    ct, st = math.cos(t6), math.sin(t6)
+    Cx = cx - g.a5 * (ct * ux - st * vx)
+    Cy = cy - g.a5 * (ct * uy - st * vy)
+    Cz = cz - g.a5 * (ct * uz - st * vz)
+    rho = math.hypot(Cx, Cy)
+    moved = g.a5 * margin
+    if not moved < rho or math.pi - math.asin(moved / rho) < margin:
+        return False
+    radial = shoulder * rho - g.a1
+    dK = (2.0 * math.hypot(radial, g.d1 - Cz) * moved + moved * moved) / g.k_div
+    phi_min = math.acos(min(1.0, K + dK))
+    phi_max = math.acos(max(-1.0, K - dK))
+    if 2.0 * phi_min < margin or 2.0 * math.pi - 2.0 * phi_max < margin:
+        return False
+    if slope == 0.0:      # the secant's last slope estimate of f_b' at t6
+        return False
+    window = 2.0 * step + SAMPLE_EXTRA
+    for x in (a * window for a in SAMPLE_FRACTIONS):
+        fx = branch_scalar(g, P, t6 + x, shoulder, elbow)
+        if abs(fx - slope * x) > LINEAR_TOL * abs(slope * x):
+            return False
+    return True
+
+
+def locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope):
+    """:func:`locally_unique` for many poses of one branch (numpy); bool (n,)."""
+    margin = 2.0 * step + CERT_SLACK
+    u, v, w, c0 = pose
+    ct, st = np.cos(t6), np.sin(t6)
+    C = [c0[i] - g.a5 * (ct * u[i] - st * v[i]) for i in range(3)]
+    rho = np.hypot(C[0], C[1])
+    moved = g.a5 * margin
+    ok = (moved < rho) & (np.pi - np.arcsin(np.minimum(moved / rho, 1.0)) >= margin)
+    radial = shoulder * rho - g.a1
+    dK = (2.0 * np.hypot(radial, g.d1 - C[2]) * moved + moved * moved) / g.k_div
+    phi_min = np.arccos(np.minimum(1.0, K + dK))
+    phi_max = np.arccos(np.maximum(-1.0, K - dK))
+    ok &= (2.0 * phi_min >= margin) & (2.0 * np.pi - 2.0 * phi_max >= margin)
+    ok &= slope != 0.0
+    x = np.array(SAMPLE_FRACTIONS)[:, None] * (2.0 * step + SAMPLE_EXTRA)
+    fx = branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
+    ok &= np.all(np.abs(fx - slope * x) <= LINEAR_TOL * np.abs(slope * x), axis=0)
+    return ok
