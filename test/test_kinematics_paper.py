@@ -8,7 +8,6 @@ import math
 
 from conftest import FK_TOL
 from ma1400_ik.kinematics import branch, paper, RobotModel
-from ma1400_ik.kinematics.model import paper_initial_guess
 import numpy as np
 import pytest
 
@@ -38,7 +37,7 @@ def joint_error_deg(q, q_true):
 
 def paper_solve(model, q_true):
     T = model.fk(q_true)
-    guess = paper_initial_guess(model, T, q_true)
+    guess = paper.initial_guess(model, T, q_true)
     if guess is None:
         return None
     return model.ik(T, seed=guess, method='paper')

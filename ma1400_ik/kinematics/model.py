@@ -20,7 +20,7 @@ from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
 from .result import IKResult
 from .robots import BUILTIN
 from .transforms import invert_transform, make_transform, pose_errors, quat_xyzw_to_matrix
-from .transforms import rigid_mask, rigid_problem
+from .transforms import rigid_mask, rigid_problem, wrap_angle as _wrap
 
 TWO_PI = 2.0 * math.pi
 #: Default FK acceptance: a solution is returned only when its residual is below this,
@@ -304,7 +304,7 @@ class RobotModel:
             return IKResult.failure('invalid_seed', 'The seed must be finite (rad), got %s.'
                                     % seed_q.tolist())
         if method == 'paper':
-            return self._ik_paper(T, seed_q)
+            return paper.ik(self, T, seed_q)
         ref = self.home if seed_q is None else seed_q
         local = None
         if seed_q is not None:
@@ -768,53 +768,6 @@ class RobotModel:
                 'max_step = %.4g rad.' % (step, max_step), result.iterations)
         return result
 
-    def _ik_paper(self, T, seed_q):
-        """Run the paper's Steps 1-6 on the seed's branch (or the home-nearest a5 = 0 guess)."""
-        g = self.geometry
-        T_f = self._flange_pose(T)
-        if seed_q is not None:
-            theta_s = self.q_to_theta(seed_q)
-            shoulder, elbow = self._arm_branch(theta_s.tolist())
-            wrist = 1.0 if math.sin(theta_s[4]) >= 0.0 else -1.0
-            guess = math.degrees(theta_s[5])
-        else:
-            guess_theta, guess_branch = spherical_guesses(g, T_f)
-            if guess_theta.shape[0] == 0:
-                return IKResult.failure('not_converged', "The paper's a5 = 0 initial guess "
-                                        'does not exist for this pose (its wrist centre is out '
-                                        'of reach); give a seed or use method="robust".')
-            Qg = self.theta_to_q(guess_theta)
-            i = int(np.argmin(np.max(np.abs(_wrap(Qg - self.home)), axis=-1)))
-            shoulder, elbow = guess_branch[i]
-            wrist = 1.0 if math.sin(guess_theta[i, 4]) >= 0.0 else -1.0
-            guess = math.degrees(guess_theta[i, 5])
-        P = branch.pose_floats(T_f, g)
-        theta, iterations, err = paper.solve(g, P, guess, shoulder, elbow, wrist)
-        if theta is None:
-            return IKResult.failure('not_converged', "The paper's method did not converge "
-                                    '(Error = %.3g deg); use method="robust".' % err,
-                                    iterations)
-        q = self.theta_to_q(np.array(theta))
-        if seed_q is not None:
-            q = q + TWO_PI * np.round((seed_q - q) / TWO_PI)
-        pe, oe = pose_errors(self.fk(q), T)
-        if not (pe <= self.tolerance and oe <= self.tolerance):
-            return IKResult.failure('not_converged', "The paper's method stopped at a point "
-                                    'that misses the target by %.3g m, %.3g rad.' % (pe, oe),
-                                    iterations)
-        return IKResult(True, q, 'success', iterations, float(pe), float(oe),
-                        "Solved by the paper's method.", self.branch_of(q))
-
-
-def spherical_guesses(geom, T_base_flange):
-    """
-    Solve a flange pose in closed form with a5 = 0: the paper's initial guesses.
-
-    :return: (theta, branch) as ``offset_wrist.solve_all``.
-    """
-    sph = branch.Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
-    return offset_wrist.solve_all(sph, T_base_flange)
-
 
 def _arm_measures(g, theta2, theta3, cos, sin):
     """
@@ -848,11 +801,6 @@ def _geometry_of(dh):
             raise ValueError('unsupported geometry: %s%d must be >= 0, got %r'
                              % (col, i + 1, getattr(dh, col)[i]))
     return branch.Geometry(dh.a[0], dh.a[1], dh.a[2], dh.a[4], dh.d[0], dh.d[3], dh.d[5])
-
-
-def _wrap(x):
-    """Angles wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - x, TWO_PI)
 
 
 def _kernel_array(x):
@@ -910,20 +858,3 @@ def _transform(name, T):
     if problem is not None:
         raise ValueError('%s is not a rigid transform: %s' % (name, problem))
     return T
-
-
-def paper_initial_guess(model, T, like_q):
-    """
-    Make the paper's Step 1 guess: the a5 = 0 solution on the branch of ``like_q``.
-
-    :param T: ndarray (4, 4), tool pose (m). :param like_q: ndarray (6,), rad, whose
-        shoulder, elbow and wrist branch the guess must share.
-    :return: ndarray (6,), rad, or None when that branch has no a5 = 0 solution.
-    """
-    theta, branch = spherical_guesses(model.geometry, model._flange_pose(_pose('T', T)))
-    want = model.branch_of(like_q)
-    for th in theta:
-        q = model.theta_to_q(th)
-        if model.branch_of(q) == want:
-            return q
-    return None

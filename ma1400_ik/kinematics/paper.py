@@ -7,11 +7,21 @@ For a guess t6g, eqs. (4)-(9) give the point C and theta1..3 for a chosen arm br
 (11)-(13) give theta4..6 for a chosen wrist sign, and ``Inv_g(t6g)`` is the theta6 they
 produce. Steps 1-6 search Error = 0 by the secant rule with the paper's point-replacement
 and +-360 rules. This module is kept for comparison and for reproducing the paper's
-figures; the default solver is :mod:`offset_wrist`, which is exact where this one is not
-(theta5 near 0).
+figures; the default solver (``enumeration``, ``offset_wrist``) is exact where this one is
+not (theta5 near 0). :func:`ik` is ``RobotModel.ik(..., method='paper')``, and
+:func:`initial_guess` the paper's Step 1 guess (the a5 = 0 closed form).
 """
 
 import math
+
+import numpy as np
+
+from . import offset_wrist
+from .branch import Geometry, pose_floats
+from .result import IKResult
+from .transforms import pose_errors, wrap_angle
+
+TWO_PI = 2.0 * math.pi
 
 #: Error tolerance of Step 4 (degrees), as in the paper.
 PAPER_TOLERANCE_DEG = 1e-10
@@ -129,3 +139,75 @@ def _into_domain(t_deg):
     while t_deg <= -540.0:
         t_deg += 360.0
     return t_deg
+
+
+def ik(model, T, seed_q):
+    """
+    Run the paper's Steps 1-6 on the seed's branch (or the home-nearest a5 = 0 guess).
+
+    ``RobotModel.ik(T, seed, method='paper')``: the same checks, then this.
+
+    :param T: ndarray (4, 4), a rigid tool pose (m). :param seed_q: ndarray (6,) or None.
+    :return: IKResult.
+    """
+    g = model.geometry
+    T_f = model.flange_pose(T)
+    if seed_q is not None:
+        theta_s = model.q_to_theta(seed_q)
+        shoulder, elbow = model.arm_signs(theta_s)
+        wrist = 1.0 if math.sin(theta_s[4]) >= 0.0 else -1.0
+        guess = math.degrees(theta_s[5])
+    else:
+        guess_theta, guess_branch = spherical_guesses(g, T_f)
+        if guess_theta.shape[0] == 0:
+            return IKResult.failure('not_converged', "The paper's a5 = 0 initial guess "
+                                    'does not exist for this pose (its wrist centre is out '
+                                    'of reach); give a seed or use method="robust".')
+        Qg = model.theta_to_q(guess_theta)
+        i = int(np.argmin(np.max(np.abs(wrap_angle(Qg - model.home)), axis=-1)))
+        shoulder, elbow = guess_branch[i]
+        wrist = 1.0 if math.sin(guess_theta[i, 4]) >= 0.0 else -1.0
+        guess = math.degrees(guess_theta[i, 5])
+    P = pose_floats(T_f, g)
+    theta, iterations, err = solve(g, P, guess, shoulder, elbow, wrist)
+    if theta is None:
+        return IKResult.failure('not_converged', "The paper's method did not converge "
+                                '(Error = %.3g deg); use method="robust".' % err,
+                                iterations)
+    q = model.theta_to_q(np.array(theta))
+    if seed_q is not None:
+        q = q + TWO_PI * np.round((seed_q - q) / TWO_PI)
+    pe, oe = pose_errors(model.fk(q), T)
+    if not (pe <= model.tolerance and oe <= model.tolerance):
+        return IKResult.failure('not_converged', "The paper's method stopped at a point "
+                                'that misses the target by %.3g m, %.3g rad.' % (pe, oe),
+                                iterations)
+    return IKResult(True, q, 'success', iterations, float(pe), float(oe),
+                    "Solved by the paper's method.", model.branch_of(q))
+
+
+def spherical_guesses(geom, T_base_flange):
+    """
+    Solve a flange pose in closed form with a5 = 0: the paper's initial guesses.
+
+    :return: (theta, branch) as ``offset_wrist.solve_all``.
+    """
+    sph = Geometry(geom.a1, geom.a2, geom.a3, 0.0, geom.d1, geom.d4, geom.d6)
+    return offset_wrist.solve_all(sph, T_base_flange)
+
+
+def initial_guess(model, T, like_q):
+    """
+    Make the paper's Step 1 guess: the a5 = 0 solution on the branch of ``like_q``.
+
+    :param T: ndarray (4, 4), tool pose (m). :param like_q: ndarray (6,), rad, whose
+        shoulder, elbow and wrist branch the guess must share.
+    :return: ndarray (6,), rad, or None when that branch has no a5 = 0 solution.
+    """
+    theta, _ = spherical_guesses(model.geometry, model.flange_pose(T))
+    want = model.branch_of(like_q)
+    for th in theta:
+        q = model.theta_to_q(th)
+        if model.branch_of(q) == want:
+            return q
+    return None

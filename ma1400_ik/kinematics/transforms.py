@@ -203,3 +203,8 @@ def pose_errors(T_a, T_b):
     sin_angle = 0.5 * np.linalg.norm(skew, axis=-1)
     cos_angle = 0.5 * (Rd[..., 0, 0] + Rd[..., 1, 1] + Rd[..., 2, 2] - 1.0)
     return dp, np.arctan2(sin_angle, cos_angle)
+
+
+def wrap_angle(x):
+    """Angles (rad, any shape) wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - x, 2.0 * np.pi)

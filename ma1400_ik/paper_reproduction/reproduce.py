@@ -11,7 +11,6 @@ import math
 import numpy as np
 
 from ..kinematics import branch, paper
-from ..kinematics.model import paper_initial_guess
 
 #: The paper's ten cases (theta1..theta6, deg). OCR lost some signs; these are the readings
 #: used here (both readings of the ambiguous ones are tested in test_kinematics_paper.py).
@@ -80,7 +79,7 @@ def sweep(model, joint, case=1, guess='a5zero', values_deg=None, progress=None):
         q = np.radians(q_deg)
         T = model.fk(q)
         if guess == 'a5zero':
-            g = paper_initial_guess(model, T, q)
+            g = paper.initial_guess(model, T, q)
         else:
             g = q.copy()
             g[5] += math.radians(1.0)
