@@ -229,3 +229,33 @@ def test_ik_all_many_checks_its_arguments():
     assert S.shape == (0, 6) and counts.shape == (0,)
     S, counts = model.ik_all_many(model.fk(np.zeros((2, 6))), seed=np.full(6, np.nan))
     assert S.shape == (0, 6) and counts.tolist() == [0, 0]
+
+
+# Poses an independent hunt found the compiled enumeration missing solutions on (before the
+# fixes of the reach-boundary hand-over, polishing to rounding and the axis search's
+# undefined points): each is checked against the dense-search reference.
+HUNT_REGRESSIONS = [
+    ('ma1400', [-1.4397267325948757, -0.45895547129589165, 1.267911358419925, 2.4533125374760516,
+                -2.1369897771083117, 2.591900618832603]),                  # stretch 1e-7
+    ('ma1400', [1.815505770232301, -1.6703659647905482, 1.2679114584199251, -2.9463921145413323,
+                -2.6956522960000155, 2.025117209535365]),                  # full stretch
+    ('wu2015', [0.6983899528440101, 2.53964793335091, 1.717160353935908, -1.5820336138121522,
+                1.000000082740371e-09, -2.92631940225605]),                # C 1e-7 from axis 1
+    ('wu2015', [-2.177387950230881, 1.580185938104857, 1.8184776870437698, -0.8848823730308357,
+                1.000000082740371e-09, -1.5921822989368755]),              # fold 1e-9, theta5 ~ 0
+]
+
+
+@pytest.mark.parametrize('name, q', HUNT_REGRESSIONS)
+def test_hunted_poses_match_the_dense_reference(name, q):
+    from reference_ik import reference_solutions
+    model = RobotModel.builtin(name)
+    q = np.array(q)
+    T = model.fk(q)
+    S = model.ik_all(T, within_limits=False)
+    R = model.theta_to_q(reference_solutions(model, model.flange_pose(T), singular=True))
+    assert S.shape[0] == R.shape[0]
+    assert wrapped_gap(S, R) < 1e-6
+    r = model.ik(T, seed=q)
+    if model.within_limits(q):
+        assert r.success and np.abs(r.q - q).max() < 1e-6

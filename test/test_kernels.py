@@ -25,9 +25,11 @@ import pytest
 
 #: Compiled and uncompiled kernels, and kernel and Python paths, agree to this (rad, m).
 AGREE_TOL = 1e-12
-#: Answers found by enumeration agree to this (rad): both polish each root until
-#: |f_b| <= 1e-14, so where a root is ill-conditioned in q two evaluation orders stop up
-#: to ~1e-11 rad apart (measured: 1.2e-11 over 4000 poses); both are FK-verified.
+#: Answers found by enumeration agree to this (rad). Both paths polish each root of g to
+#: rounding, but the branch scans close their brackets at |f_b| <= 1e-14, and near full
+#: stretch or theta5 = 0 a root is ill-conditioned in q, so two evaluation orders can stop
+#: apart (measured: 4.1e-13 over 4000 random poses, 1.5e-11 on the singular families);
+#: both are FK-verified.
 ENUM_AGREE_TOL = 1e-10
 #: The directory holding the ma1400_ik package this process imports.
 PACKAGE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(

@@ -113,6 +113,20 @@ def _trig(a, b, t):
 
 
 @_kernel
+def _trig2(a, b, t):
+    """Evaluate :func:`_trig` and the second derivative."""
+    c1, s1 = math.cos(t), math.sin(t)
+    ck, sk = 1.0, 0.0
+    g, g1, g2 = a[0], 0.0, 0.0
+    for k in range(1, _D + 1):
+        ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        g += a[k] * ck + b[k] * sk
+        g1 += k * (b[k] * ck - a[k] * sk)
+        g2 -= k * k * (a[k] * ck + b[k] * sk)
+    return g, g1, g2
+
+
+@_kernel
 def _spectrum(params, P, a, b):
     """
     Fill ``a``, ``b`` (11,) with g's coefficients; return (ok, m2, noise).
@@ -211,6 +225,12 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
     br_glo = np.empty(_CAP_SPANS)
     br_ghi = np.empty(_CAP_SPANS)
     keep = np.empty(_CAP_INTERVALS, dtype=np.bool_)
+    unique = np.empty(_CAP_INTERVALS, dtype=np.bool_)
+    # m3 bounds the third derivative of g, so |g''| <= |g''(mid)| + (w / 2) m3 over an
+    # interval of width w: a local bound on |g''|, far below m2 away from g's sharpest bends.
+    m3 = 0.0
+    for k in range(_D + 1):
+        m3 += k * k * k * (abs(a[k]) + abs(b[k]))
     g0 = 0.0
     for i in range(_GRID):
         s = 0.0
@@ -240,6 +260,15 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
                     return False
                 keep[i] = False
             else:
+                unique[i] = False
+                if maybe:
+                    # The same two tests with the local bound on |g''| (rigorous too).
+                    gm, g1, g2 = _trig2(a, b, 0.5 * (lo[i] + hi[i]))
+                    local = min(m2, abs(g2) + 0.5 * width * m3 + 1e-12 * m2)
+                    if change:
+                        unique[i] = abs(g1) > 0.5 * width * local
+                    elif min(abs(glo[i]), abs(ghi[i])) > width * width / 8.0 * local + noise:
+                        maybe = False
                 keep[i] = maybe
                 if maybe:
                     m += 1
@@ -259,11 +288,7 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
             if not keep[i]:
                 continue
             change = glo[i] * ghi[i] <= 0.0
-            unique = False
-            if change:
-                g1 = _trig(a, b, 0.5 * (lo[i] + hi[i]))[1]
-                unique = abs(g1) > 0.5 * width * m2
-            if unique or (change and level == _LEVELS - 1):
+            if unique[i] or (change and level == _LEVELS - 1):
                 if nb == _CAP_SPANS:
                     return False
                 br_lo[nb], br_hi[nb], br_glo[nb], br_ghi[nb] = lo[i], hi[i], glo[i], ghi[i]
@@ -369,7 +394,7 @@ def _polish(params, P, t, sh, el):
     """Safeguarded Newton on one f_b: ``offset_wrist._polish_scalar``. :return: (t, f)."""
     f = branch_value(params, P, t, sh, el)
     for _ in range(4):
-        if abs(f) <= _F_TOL:
+        if f == 0.0:
             break
         slope = (branch_value(params, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
         if slope == 0.0:
@@ -414,38 +439,44 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
             unresolved[nu] = t6
             nu += 1
             continue
-        if best >= _SELECT_TOL and (af[0] == math.inf or af[2] == math.inf):
-            # No branch vanishes, and one shoulder is out of reach here: the root is that
-            # shoulder's two elbows meeting just beyond the reach boundary.
+        if af[0] == math.inf or af[2] == math.inf:
+            # One shoulder is out of reach here: the root may be that shoulder's two elbows
+            # meeting just beyond the reach boundary (scanned), whatever else vanishes.
             if nu == _CAP_SPANS:
                 return False
             unresolved[nu] = t6
             nu += 1
-            continue
         for k in range(4):
             a = af[k]
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
                 continue
             sh = 1.0 if k < 2 else -1.0
             el = 1.0 if k % 2 == 0 else -1.0
-            ts = t6
-            if a > _POLISH_ABOVE:
-                ts, fr = _polish(params, P, t6, sh, el)
-                # Where Newton stalls (a corner at the reach boundary, a near-double root)
-                # the scan around the root decides: a nearby bisected root can hide its
-                # partner.
-                if abs(fr) > _POLISH_ABOVE:
-                    if nu == _CAP_SPANS:
-                        return False
-                    unresolved[nu] = t6          # the root of g, not where Newton gave up
-                    nu += 1
-                    continue
+            # Every candidate is polished to rounding: stopping at a fixed |f_b| would
+            # leave ill-conditioned roots (theta5 near 0) 1e-10 rad apart between
+            # two evaluation orders.
+            ts, fr = _polish(params, P, t6, sh, el)
+            # Where Newton stalls (a corner at the reach boundary, a near-double root)
+            # the scan around the root decides: a nearby bisected root can hide its
+            # partner.
+            if abs(fr) > _POLISH_ABOVE:
+                if nu == _CAP_SPANS:
+                    return False
+                unresolved[nu] = t6          # the root of g, not where Newton gave up
+                nu += 1
+                continue
             if n == _CAP_RAW:
                 return False
             f, K = branch_angles(params, P, ts, sh, el, theta[n])
             if abs(K) <= _REACH and abs(f) < 1e-9:
                 branch[n, 0], branch[n, 1] = sh, el
                 n += 1
+                if abs(K) > 1.0 - ow._NEAR_REACH:
+                    # Near full stretch or fold: the other elbow's root is a hair away.
+                    if nu == _CAP_SPANS:
+                        return False
+                    unresolved[nu] = ts
+                    nu += 1
             elif abs(K) > _REACH:
                 if nu == _CAP_SPANS:
                     return False
@@ -1038,8 +1069,9 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
             if not a < x < b:
                 x = 0.5 * (a + b)
             fx = _axis_f(params, P, x, row, lo, hi, scratch)
-            if not math.isfinite(fx):
-                fx = 0.0
+            defined = math.isfinite(fx)
+            if not defined:
+                fx = 0.0         # as offset_wrist: brackets on, but not a root
             if fx * fa > 0.0:
                 a, fa = x, fx
                 if side > 0.0:
@@ -1050,7 +1082,7 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
                 if side < 0.0:
                     fa *= 0.5
                 side = -1.0
-            if abs(fx) <= _F_TOL or b - a <= 4e-16 * max(1.0, abs(a)):
+            if (defined and abs(fx) <= _F_TOL) or b - a <= 4e-16 * max(1.0, abs(a)):
                 break
         if n == _CAP_RAW:
             return HANDOFF

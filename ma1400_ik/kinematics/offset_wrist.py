@@ -83,6 +83,9 @@ _SUB_STEPS = np.arange(_SUBDIVIDE + 1, dtype=float)
 # root of g (two elbows meeting near the reach) is only resolved to ~sqrt(noise), up to a
 # few 1e-4 rad.
 _UNRESOLVED_HALF = 1e-3
+# 1 - |K| below this (elbow within ~1.4e-3 rad of full stretch or fold): a polished root is
+# also scanned around, for the other elbow's root next to it.
+_NEAR_REACH = 1e-6
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
 _AXIS_NEAR = 1e-2
@@ -733,27 +736,31 @@ def _assign_and_polish(geom, pose, t):
             # belongs to the two elbows meeting there; the boundary scan resolves it.
             unresolved.append(t6)
             continue
-        if best >= _SELECT_TOL and math.inf in af:
-            # No branch vanishes, and one shoulder is out of reach here: the root is that
-            # shoulder's two elbows meeting just beyond the reach boundary.
+        if math.inf in af:
+            # One shoulder is out of reach here: the root may be that shoulder's two elbows
+            # meeting just beyond the reach boundary (scanned), whatever else vanishes.
             unresolved.append(t6)
-            continue
         for (sh, el), a in zip(BRANCHES, af):
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
                 continue
-            ts = t6
-            if a > _POLISH_ABOVE:
-                ts, fr = _polish_scalar(geom, P, t6, sh, el)
-                if abs(fr) > _POLISH_ABOVE:
-                    # Left to the scan around it: a root that will not polish sits at a
-                    # corner or a near-double root, where a near-solution is no answer.
-                    # Around the root of g, not where Newton gave up (up to 0.04 away).
-                    unresolved.append(t6)
-                    continue
+            # Every candidate is polished to rounding: stopping at a fixed |f_b| would
+            # leave ill-conditioned roots (theta5 near 0) 1e-10 rad apart between
+            # two evaluation orders.
+            ts, fr = _polish_scalar(geom, P, t6, sh, el)
+            if abs(fr) > _POLISH_ABOVE:
+                # Left to the scan around it: a root that will not polish sits at a
+                # corner or a near-double root, where a near-solution is no answer.
+                # Around the root of g, not where Newton gave up (up to 0.04 away).
+                unresolved.append(t6)
+                continue
             f, theta, K = branch_scalar(geom, P, ts, sh, el, angles=True)
             if abs(K) <= 1.0 + 1e-12 and abs(f) < 1e-9:
                 thetas.append(theta)
                 branches.append((float(sh), float(el)))
+                if abs(K) > 1.0 - _NEAR_REACH:
+                    # Near full stretch or fold the other elbow's root is a hair away (a
+                    # near-double root of g): the scan's elbow-angle search resolves both.
+                    unresolved.append(ts)
             elif abs(K) > 1.0 + 1e-12:
                 unresolved.append(ts)
     return (np.array(thetas, dtype=float).reshape(-1, 6),
@@ -764,7 +771,7 @@ def _polish_scalar(geom, P, t, sh, el, iterations=4):
     """Safeguarded Newton on one f_b (forward-difference slope, steps within 1e-2 rad)."""
     f = branch_scalar(geom, P, t, sh, el)
     for _ in range(iterations):
-        if abs(f) <= _F_TOL:
+        if f == 0.0:
             break
         slope = (branch_scalar(geom, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
         if slope == 0.0:
