@@ -439,9 +439,11 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
             unresolved[nu] = t6
             nu += 1
             continue
-        if af[0] == math.inf or af[2] == math.inf:
-            # One shoulder is out of reach here: the root may be that shoulder's two elbows
-            # meeting just beyond the reach boundary (scanned), whatever else vanishes.
+        k_front = abs(_reach_cos(params, P, t6, 1.0))
+        k_back = abs(_reach_cos(params, P, t6, -1.0))
+        if 1.0 < k_front < 1.0 + ow._BEYOND_REACH or 1.0 < k_back < 1.0 + ow._BEYOND_REACH:
+            # One shoulder is just out of reach here: the root may be its two elbows meeting
+            # beyond the reach boundary (scanned), whatever else vanishes.
             if nu == _CAP_SPANS:
                 return False
             unresolved[nu] = t6
@@ -472,10 +474,11 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
                 branch[n, 0], branch[n, 1] = sh, el
                 n += 1
                 if abs(K) > 1.0 - ow._NEAR_REACH:
-                    # Near full stretch or fold: the other elbow's root is a hair away.
+                    # Near full stretch or fold: the other elbow's root is a hair away
+                    # (scanned around the root of g: Newton may have jumped the corner).
                     if nu == _CAP_SPANS:
                         return False
-                    unresolved[nu] = ts
+                    unresolved[nu] = t6
                     nu += 1
             elif abs(K) > _REACH:
                 if nu == _CAP_SPANS:

@@ -86,6 +86,9 @@ _UNRESOLVED_HALF = 1e-3
 # 1 - |K| below this (elbow within ~1.4e-3 rad of full stretch or fold): a polished root is
 # also scanned around, for the other elbow's root next to it.
 _NEAR_REACH = 1e-6
+# |K| - 1 below this at a root of g (a shoulder just out of reach): the root is scanned for
+# that shoulder's two elbows meeting beyond the boundary.
+_BEYOND_REACH = 1e-4
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
 _AXIS_NEAR = 1e-2
@@ -736,9 +739,10 @@ def _assign_and_polish(geom, pose, t):
             # belongs to the two elbows meeting there; the boundary scan resolves it.
             unresolved.append(t6)
             continue
-        if math.inf in af:
-            # One shoulder is out of reach here: the root may be that shoulder's two elbows
-            # meeting just beyond the reach boundary (scanned), whatever else vanishes.
+        if math.inf in af and any(1.0 < abs(_reach_cos(geom, P, t6, s)) < 1.0 + _BEYOND_REACH
+                                  for s in (1.0, -1.0)):
+            # One shoulder is just out of reach here: the root may be its two elbows meeting
+            # beyond the reach boundary (scanned), whatever else vanishes.
             unresolved.append(t6)
         for (sh, el), a in zip(BRANCHES, af):
             if not (a < _SELECT_TOL and a <= 1e3 * best + 1e-9):
@@ -759,8 +763,9 @@ def _assign_and_polish(geom, pose, t):
                 branches.append((float(sh), float(el)))
                 if abs(K) > 1.0 - _NEAR_REACH:
                     # Near full stretch or fold the other elbow's root is a hair away (a
-                    # near-double root of g): the scan's elbow-angle search resolves both.
-                    unresolved.append(ts)
+                    # near-double root of g): the scan's elbow-angle search resolves both,
+                    # around the root of g (Newton may have jumped the square-root corner).
+                    unresolved.append(t6)
             elif abs(K) > 1.0 + 1e-12:
                 unresolved.append(ts)
     return (np.array(thetas, dtype=float).reshape(-1, 6),
