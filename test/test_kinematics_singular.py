@@ -399,24 +399,26 @@ def test_continuum_members_are_evenly_spaced_and_ik_takes_the_nearest_point(name
             assert near(S, seed) > 0.2 * spacing
 
 
-def test_ik_path_does_not_retry_a_block_at_every_unreachable_pose():
+def test_ik_path_does_not_retry_a_block_at_every_unreachable_pose(monkeypatch):
+    from ma1400_ik.kinematics import kernels, warm
     model = geometry('real')
     q0 = np.array([0.3, 0.2, -0.1, 0.4, 0.6, 0.2])
     T0 = model.fk(q0)
     Ts = np.repeat(T0[None], 160, axis=0)
     Ts[:, 0, 3] += np.r_[np.linspace(0.0, 0.01, 20), np.full(120, 5.0), np.linspace(0.01, 0.0, 20)]
     calls = []
-    original = model._path_block
+    original = warm.path_block
 
     def counting(*args):
         calls.append(1)
         return original(*args)
 
-    model._path_block = counting
-    try:
-        Q, ok = model.ik_path(Ts, q0)
-    finally:
-        del model._path_block
+    # The block path is the numpy warm path's (the compiled chain has no blocks).
+    monkeypatch.setattr(kernels, 'ENABLED', False)
+    monkeypatch.setattr(warm, 'path_block', counting)
+    Q, ok = model.ik_path(Ts, q0)
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert calls                              # the blocks ran
     assert not ok[20:140].any() and ok[:20].all() and ok[140:].all()
     assert len(calls) <= 10, len(calls)
     prev = q0

@@ -314,3 +314,15 @@ def _branch_scalar_phi(geom, P, t6, shoulder, phi):
     c23 = (n_cos * geom.cos_beta + n_sin * geom.sin_beta) / norm
     s23 = (n_sin * geom.cos_beta - n_cos * geom.sin_beta) / norm
     return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+
+
+def arm_measures(g, theta2, theta3, cos, sin):
+    """
+    Measure the shoulder and elbow branch: their signs are those of the results.
+
+    :return: (radial reach of the wrist centre along x1 (m), sin(theta3 + beta)); ``cos``
+        and ``sin`` are math's (floats) or numpy's (arrays).
+    """
+    t23 = theta2 + theta3
+    return (g.a1 + g.a2 * cos(theta2) + g.a3 * cos(t23) - g.d4 * sin(t23),
+            sin(theta3 + g.beta))

@@ -35,8 +35,6 @@ MERGE_RADIUS = 1e-4
 MERGE_NOISE = 1e-14
 #: Limits are widened by this much (rad) so a solution exactly on a limit is kept.
 LIMIT_SLACK = 1e-9
-#: The warm-start fast path is used only within this distance (rad) of the seed.
-WARM_RADIUS = 0.25
 #: ik_path solves blocks of this many poses at once, doubling while the path stays smooth.
 _BLOCK_MIN, _BLOCK_MAX = 8, 256
 #: ik_all_many's first output buffer holds this many rows per pose (it grows when full).
@@ -97,7 +95,7 @@ class RobotModel:
         self._shift_list = self._theta_shift.tolist()
         self._lo_list = (self.qlim[:, 0] - LIMIT_SLACK).tolist()
         self._hi_list = (self.qlim[:, 1] + LIMIT_SLACK).tolist()
-        self._kernel_params = kernels.pack_model(self, WARM_RADIUS, warm.CERT_SLACK,
+        self._kernel_params = kernels.pack_model(self, warm.WARM_RADIUS, warm.CERT_SLACK,
                                                  warm.SAMPLE_EXTRA, warm.LINEAR_TOL,
                                                  warm.SAMPLE_FRACTIONS)
 
@@ -371,12 +369,12 @@ class RobotModel:
         # as a block at every pose.
         blocks_on = True
         while i < n:
-            # Many poses at once where the path is smooth (see _path_block); the answers are
+            # Many poses at once where the path is smooth (see warm.path_block); the answers are
             # those of the pose-by-pose chain below, which takes over wherever a block stops.
             if blocks_on and not self.geometry.spherical and rigid[i]:
                 m = min(block, n - i)
                 m = int(np.argmin(rigid[i:i + m])) if not rigid[i:i + m].all() else m
-                Qb, tb, t_start = self._path_block(Ts[i:i + m], prev, rate, max_step)
+                Qb, tb, t_start = warm.path_block(self, Ts[i:i + m], prev, rate, max_step)
                 k = Qb.shape[0]
                 if k:
                     Q[i:i + k], ok[i:i + k], prev = Qb, True, Qb[-1]
@@ -571,7 +569,8 @@ class RobotModel:
 
     def _arm_branch(self, theta):
         """Shoulder and elbow signs of DH angles (list of 6 floats)."""
-        radial, elbow_sin = _arm_measures(self.geometry, theta[1], theta[2], math.cos, math.sin)
+        radial, elbow_sin = branch.arm_measures(self.geometry, theta[1], theta[2], math.cos,
+                                                math.sin)
         return 1.0 if radial >= 0.0 else -1.0, 1.0 if elbow_sin >= 0.0 else -1.0
 
     def _ik_local(self, T, seed_q):
@@ -617,8 +616,8 @@ class RobotModel:
             return None, False
         result = IKResult(True, q, 'success', iterations, float(pe), float(oe),
                           'Solved by a warm start from the seed.', None)
-        certified = step <= WARM_RADIUS and warm.locally_unique(g, P, t6, shoulder, elbow, K,
-                                                                step, slope)
+        certified = (step <= warm.WARM_RADIUS
+                     and warm.locally_unique(g, P, t6, shoulder, elbow, K, step, slope))
         return result, certified
 
     # ------------------------------------------------------------- the compiled warm path
@@ -684,79 +683,12 @@ class RobotModel:
                 i += 1
         return Q, ok
 
-    def _path_block(self, Ts, prev, rate, max_step):
-        """
-        Solve consecutive poses of a path at once, as the warm path would one by one.
-
-        Newton on the branch of ``prev`` for every pose (theta6 guesses extrapolated at
-        ``rate`` rad per pose), then per pose the warm path's acceptance: converged, within
-        the limits at the winding nearest the previous pose's solution, on the same branch,
-        FK-verified, within ``WARM_RADIUS`` and ``max_step`` of the previous solution, and
-        certified nearest to it by ``warm.locally_unique``'s tests. Each accepted solution is
-        therefore exactly the chain's answer for its pose.
-
-        :param Ts: ndarray (n, 4, 4), rigid tool poses. :param prev: ndarray (6,), the
-            solution before Ts[0] (rad).
-        :return: (Q, t6, t6_start): the leading k poses accepted, Q (k, 6) and their t6
-            (k,); t6_start is prev's theta6.
-        """
-        # Poses out of reach overflow to inf/NaN here; the acceptance tests reject those.
-        with np.errstate(all='ignore'):
-            return self._path_block_values(Ts, prev, rate, max_step)
-
-    def _path_block_values(self, Ts, prev, rate, max_step):
-        g = self.geometry
-        theta_prev = self.q_to_theta(prev)
-        shoulder, elbow = self._arm_branch(theta_prev.tolist())
-        F = self._flange_pose(Ts)                             # (n, 4, 4)
-        u, v, w, p = F[:, :3, 0].T, F[:, :3, 1].T, F[:, :3, 2].T, F[:, :3, 3].T
-        pose = (u, v, w, p - g.d6 * w)
-        t_start = float(theta_prev[5])
-        guess = t_start + rate * np.arange(1, Ts.shape[0] + 1)
-        t6, f, slope, converged, K = warm.local_solve_batch(g, pose, guess, shoulder, elbow)
-        _, theta, _ = branch.branch_eval(g, pose, t6, shoulder, elbow)
-        q = self.joint_sign * (theta - self._theta_shift)
-        q = np.unwrap(np.vstack([prev, q]), axis=0)           # the winding nearest the last
-        step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
-        q = q[1:]
-        good = converged & (np.abs(f) <= 1e-13) & (np.abs(K) <= 1.0) & (step <= WARM_RADIUS)
-        good &= np.all((q >= self.qlim[:, 0] - LIMIT_SLACK)
-                       & (q <= self.qlim[:, 1] + LIMIT_SLACK), axis=1)
-        if max_step is not None:
-            good &= step <= max_step
-        th = self.q_to_theta(q)
-        radial, elbow_sin = _arm_measures(g, th[:, 1], th[:, 2], np.cos, np.sin)
-        good &= (np.where(radial >= 0.0, 1.0, -1.0) == shoulder)
-        good &= (np.where(elbow_sin >= 0.0, 1.0, -1.0) == elbow)
-        pe, oe = pose_errors(self.fk(q), Ts)
-        good &= (pe <= self.tolerance) & (oe <= self.tolerance)
-        good &= warm.locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
-        k = int(np.argmin(good)) if not good.all() else good.size
-        return q[:k], t6[:k], t_start
-
     def _residual(self, q, T):
-        """FK residual (m, rad) of one configuration; plain Python when there is no tool/base."""
-        if not self._plain:
-            pe, oe = pose_errors(self.fk(q), T)
-            return float(pe), float(oe)
-        sign, shift = self._sign_list, self._shift_list
-        qq = q.tolist()
-        m = self.dh.fk_list([sign[j] * qq[j] + shift[j] for j in range(6)])
-        (t00, t01, t02, t03), (t10, t11, t12, t13), (t20, t21, t22, t23), _ = T.tolist()
-        r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = m
-        pe = math.sqrt((px - t03) ** 2 + (py - t13) ** 2 + (pz - t23) ** 2)
-        # D = R_fk^T R_target: its trace and skew part give the angle (accurate near 0).
-        # D[i][j] = column i of R_fk . column j of R_target.
-        d01 = r00 * t01 + r10 * t11 + r20 * t21
-        d10 = r01 * t00 + r11 * t10 + r21 * t20
-        d02 = r00 * t02 + r10 * t12 + r20 * t22
-        d20 = r02 * t00 + r12 * t10 + r22 * t20
-        d12 = r01 * t02 + r11 * t12 + r21 * t22
-        d21 = r02 * t01 + r12 * t11 + r22 * t21
-        trace = (r00 * t00 + r10 * t10 + r20 * t20 + r01 * t01 + r11 * t11 + r21 * t21
-                 + r02 * t02 + r12 * t12 + r22 * t22)
-        sin_angle = 0.5 * math.sqrt((d21 - d12) ** 2 + (d02 - d20) ** 2 + (d10 - d01) ** 2)
-        return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
+        """FK residual (m, rad) of one configuration: ``kernels.fk_residual``, or numpy's."""
+        if kernels.ENABLED:
+            return kernels.fk_residual(self._kernel_params, _kernel_array(q), _kernel_array(T))
+        pe, oe = pose_errors(self.fk(q), T)
+        return float(pe), float(oe)
 
     def _check_step(self, result, seed_q, max_step):
         if max_step is None or seed_q is None:
@@ -767,18 +699,6 @@ class RobotModel:
                 'no_continuous', 'The nearest solution moves a joint by %.4g rad, more than '
                 'max_step = %.4g rad.' % (step, max_step), result.iterations)
         return result
-
-
-def _arm_measures(g, theta2, theta3, cos, sin):
-    """
-    Measure the shoulder and elbow branch: their signs are those of the results.
-
-    :return: (radial reach of the wrist centre along x1 (m), sin(theta3 + beta)); ``cos``
-        and ``sin`` are math's (floats) or numpy's (arrays).
-    """
-    t23 = theta2 + theta3
-    return (g.a1 + g.a2 * cos(theta2) + g.a3 * cos(t23) - g.d4 * sin(t23),
-            sin(theta3 + g.beta))
 
 
 def _geometry_of(dh):

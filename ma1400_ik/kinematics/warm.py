@@ -2,7 +2,8 @@
 The warm start in plain Python and numpy: the secant search and the certificate.
 
 The secant search follows the seed's branch to the nearest root; the certificate proves no
-other solution is nearer the seed.
+other solution is nearer the seed; :func:`path_block` runs both on many poses of a path at
+once (the numpy ``ik_path``).
 
 ``RobotModel`` runs the compiled twins of these (``kernels.local_solve``,
 ``kernels.locally_unique``) by default; these are the reference the kernels are tested
@@ -13,7 +14,11 @@ import math
 
 import numpy as np
 
-from .branch import _branch_terms, _F_TOL, _NEWTON_H, branch_eval, branch_scalar
+from .branch import _branch_terms, _F_TOL, _NEWTON_H, arm_measures, branch_eval, branch_scalar
+from .transforms import pose_errors
+
+#: The warm-start fast path is used only within this distance (rad) of the seed.
+WARM_RADIUS = 0.25
 
 # The warm certificate (locally_unique and its batch twin): the separation its bounds prove
 # is 2 step + CERT_SLACK; the sampled same-branch check looks SAMPLE_EXTRA further and
@@ -146,3 +151,54 @@ def locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope):
     fx = branch_eval(g, pose, t6 + x, shoulder, elbow, angles=False)
     ok &= np.all(np.abs(fx - slope * x) <= LINEAR_TOL * np.abs(slope * x), axis=0)
     return ok
+
+
+def path_block(model, Ts, prev, rate, max_step):
+    """
+    Solve consecutive poses of a path at once, as the warm path would one by one.
+
+    Newton on the branch of ``prev`` for every pose (theta6 guesses extrapolated at
+    ``rate`` rad per pose), then per pose the warm path's acceptance: converged, within
+    the limits at the winding nearest the previous pose's solution, on the same branch,
+    FK-verified, within ``WARM_RADIUS`` and ``max_step`` of the previous solution, and
+    certified nearest to it by ``warm.locally_unique``'s tests. Each accepted solution is
+    therefore exactly the chain's answer for its pose.
+
+    :param Ts: ndarray (n, 4, 4), rigid tool poses. :param prev: ndarray (6,), the
+        solution before Ts[0] (rad).
+    :return: (Q, t6, t6_start): the leading k poses accepted, Q (k, 6) and their t6
+        (k,); t6_start is prev's theta6.
+    """
+    # Poses out of reach overflow to inf/NaN here; the acceptance tests reject those.
+    with np.errstate(all='ignore'):
+        return _path_block_values(model, Ts, prev, rate, max_step)
+
+
+def _path_block_values(model, Ts, prev, rate, max_step):
+    g = model.geometry
+    theta_prev = model.q_to_theta(prev)
+    shoulder, elbow = model.arm_signs(theta_prev)
+    F = model.flange_pose(Ts)                             # (n, 4, 4)
+    u, v, w, p = F[:, :3, 0].T, F[:, :3, 1].T, F[:, :3, 2].T, F[:, :3, 3].T
+    pose = (u, v, w, p - g.d6 * w)
+    t_start = float(theta_prev[5])
+    guess = t_start + rate * np.arange(1, Ts.shape[0] + 1)
+    t6, f, slope, converged, K = local_solve_batch(g, pose, guess, shoulder, elbow)
+    _, theta, _ = branch_eval(g, pose, t6, shoulder, elbow)
+    q = model.joint_sign * (theta - model._theta_shift)
+    q = np.unwrap(np.vstack([prev, q]), axis=0)           # the winding nearest the last
+    step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
+    q = q[1:]
+    good = converged & (np.abs(f) <= 1e-13) & (np.abs(K) <= 1.0) & (step <= WARM_RADIUS)
+    good &= model.within_limits(q)
+    if max_step is not None:
+        good &= step <= max_step
+    th = model.q_to_theta(q)
+    radial, elbow_sin = arm_measures(g, th[:, 1], th[:, 2], np.cos, np.sin)
+    good &= (np.where(radial >= 0.0, 1.0, -1.0) == shoulder)
+    good &= (np.where(elbow_sin >= 0.0, 1.0, -1.0) == elbow)
+    pe, oe = pose_errors(model.fk(q), Ts)
+    good &= (pe <= model.tolerance) & (oe <= model.tolerance)
+    good &= locally_unique_batch(g, pose, t6, shoulder, elbow, K, step, slope)
+    k = int(np.argmin(good)) if not good.all() else good.size
+    return q[:k], t6[:k], t_start
