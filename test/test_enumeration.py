@@ -259,3 +259,23 @@ def test_hunted_poses_match_the_dense_reference(name, q):
     r = model.ik(T, seed=q)
     if model.within_limits(q):
         assert r.success and np.abs(r.q - q).max() < 1e-6
+
+
+# Found by the same hunt and still open: at exact full stretch with theta5 exactly 0 or pi
+# both paths return no row where the dense search finds two.
+HUNT_OPEN = [
+    ('wu2015', [-0.7099346625623189, -0.0903533808517123, -1.3231149675460232,
+                -0.5493834991156494, 0.0, 2.260361587731846]),
+    ('ma1400', [-1.9715039383187651, -0.11697776466443788, 1.2679114584199251,
+                -2.3984777175839005, 3.141592653589793, -2.7579789226017217]),
+]
+
+
+@pytest.mark.xfail(strict=True, reason='exact full stretch with theta5 = 0 or pi: missed')
+@pytest.mark.parametrize('name, q', HUNT_OPEN)
+def test_exact_stretch_with_theta5_zero_or_pi(name, q):
+    model = RobotModel.builtin(name)
+    q = np.array(q)
+    S = model.ik_all(model.fk(q), within_limits=False)
+    assert S.shape[0] > 0
+    assert np.abs((S - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() < 1e-6
