@@ -494,18 +494,30 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
 # --------------------------------------------------------------------------------------------
 
 @_kernel
-def _illinois(params, P, lo, hi, flo, fhi, sh, el):
-    """Close one bracket of f_b by the Illinois method: ``offset_wrist._illinois``."""
+def _illinois(params, P, lo, hi, flo, fhi, axis, u, v, w_lo, w_hi, scratch, iterations):
+    """
+    Close one bracket [lo, hi] (values flo, fhi of opposite signs) by the Illinois method.
+
+    ``offset_wrist._illinois``: regula falsi that halves a stale end's value. Of f_b of
+    branch (u, v) = (shoulder, elbow) or, with ``axis``, of the axis search's row ``int(u)``
+    over the theta6 window [w_lo, w_hi] (where that is undefined it counts as 0 for the
+    bracket, and never as a root). :return: the last point tried.
+    """
     side = 0.0
     x = 0.5 * (lo + hi)
-    for _ in range(80):
+    for _ in range(iterations):
         denom = fhi - flo
         x = (lo * fhi - hi * flo) / denom if denom != 0.0 else 0.5 * (lo + hi)
         if not lo < x < hi:
             x = 0.5 * (lo + hi)
-        fx = branch_value(params, P, x, sh, el)
-        same = fx * flo > 0.0
-        if same:
+        if axis:
+            fx = _axis_f(params, P, x, int(u), w_lo, w_hi, scratch)
+        else:
+            fx = branch_value(params, P, x, u, v)
+        defined = math.isfinite(fx)
+        if not defined:
+            fx = 0.0
+        if fx * flo > 0.0:
             lo, flo = x, fx
             if side > 0.0:
                 fhi *= 0.5
@@ -515,7 +527,7 @@ def _illinois(params, P, lo, hi, flo, fhi, sh, el):
             if side < 0.0:
                 flo *= 0.5
             side = -1.0
-        if abs(fx) <= _F_TOL or hi - lo <= 4e-16 * max(1.0, abs(lo)):
+        if (defined and abs(fx) <= _F_TOL) or hi - lo <= 4e-16 * max(1.0, abs(lo)):
             break
     return x
 
@@ -753,6 +765,7 @@ def _scan(params, P, a, b, npts, theta, branch, n):
     """
     f = np.empty((4, npts))
     ok = np.empty((2, npts), dtype=np.bool_)
+    scratch = np.empty(6)
     step = (b - a) / (npts - 1)
     for i in range(npts):
         _scan_column(params, P, a + i * step if i < npts - 1 else b, f, ok, i)
@@ -772,7 +785,8 @@ def _scan(params, P, a, b, npts, theta, branch, n):
             if f[k, i] * f[k, i + 1] <= 0.0 and ok[s, i] and ok[s, i + 1]:
                 tl = a + i * step
                 th = a + (i + 1) * step if i + 1 < npts - 1 else b
-                x = _illinois(params, P, tl, th, f[k, i], f[k, i + 1], sh, el)
+                x = _illinois(params, P, tl, th, f[k, i], f[k, i + 1], False, sh, el, 0.0,
+                              0.0, scratch, 80)
                 n = _add_row(params, P, x, sh, el, theta, branch, n)
                 if n < 0:
                     return HANDOFF
@@ -1063,30 +1077,8 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
                 nb += 1
     for i in range(nb):
         row = b_row[i]
-        a, b, fa, fb = b_a[i], b_b[i], b_fa[i], b_fb[i]
-        side = 0.0
-        x = 0.5 * (a + b)
-        for _ in range(ow._AXIS_ITERATIONS):
-            denom = fb - fa
-            x = (a * fb - b * fa) / denom if denom != 0.0 else 0.5 * (a + b)
-            if not a < x < b:
-                x = 0.5 * (a + b)
-            fx = _axis_f(params, P, x, row, lo, hi, scratch)
-            defined = math.isfinite(fx)
-            if not defined:
-                fx = 0.0         # as offset_wrist: brackets on, but not a root
-            if fx * fa > 0.0:
-                a, fa = x, fx
-                if side > 0.0:
-                    fb *= 0.5
-                side = 1.0
-            else:
-                b, fb = x, fx
-                if side < 0.0:
-                    fa *= 0.5
-                side = -1.0
-            if (defined and abs(fx) <= _F_TOL) or b - a <= 4e-16 * max(1.0, abs(a)):
-                break
+        x = _illinois(params, P, b_a[i], b_b[i], b_fa[i], b_fb[i], True, float(row), 0.0, lo,
+                      hi, scratch, ow._AXIS_ITERATIONS)
         if n == _CAP_RAW:
             return HANDOFF
         fx, t6, radial = _axis_point(params, P, x, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo,
