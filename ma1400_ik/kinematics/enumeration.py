@@ -34,8 +34,11 @@ import numpy as np
 from . import offset_wrist as ow
 from .branch import _F_TOL, _NEWTON_H
 from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
-                      _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL, _kernel,
-                      branch_angles, branch_value, fk_residual, flange_floats, is_rigid, TWO_PI)
+                      _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
+                      _I_WARM_RADIUS, _kernel, _warm_solve, arm_branch, branch_angles,
+                      branch_value, CERTIFIED, fk_residual, flange_floats, is_rigid, NO_RESULT,
+                      TWO_PI, VERIFIED, warm_branch)
+from .warm import CERT_SLACK
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
 HANDOFF = -1
@@ -346,6 +349,197 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
     counts[0] = nb
     counts[1] = _merge_spans(flat_lo, flat_hi, nf, 1e-3)
     return True
+
+
+@_kernel
+def _window_roots(a, b, m2, noise, lo, hi, roots):
+    """
+    Isolate and close the real roots of g in [lo, hi] by the rigorous tests of _roots_of_g.
+
+    Intervals of the grid's width, each proven free of roots, or holding exactly one simple
+    root (closed by bisection into ``roots``), or subdivided 16-fold, twice at most.
+    :return: the number of roots, or -1 when some interval stays undecided (a flat stretch,
+        a double root or a close pair) or ``roots`` is full.
+    """
+    m3 = 0.0
+    for k in range(_D + 1):
+        m3 += k * k * k * (abs(a[k]) + abs(b[k]))
+    cap = 3 * _SUBDIVIDE + 1
+    s_lo, s_hi, s_glo, s_ghi = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    s_depth = np.empty(cap, dtype=np.int64)
+    n_top = max(1, int(math.ceil((hi - lo) / (TWO_PI / _GRID))))
+    top = (hi - lo) / n_top
+    found = 0
+    g_next = _trig(a, b, lo)[0]
+    for i in range(n_top):
+        x1 = hi if i == n_top - 1 else lo + top * (i + 1)
+        s_lo[0], s_hi[0], s_glo[0], s_depth[0] = lo + top * i, x1, g_next, 0
+        g_next = _trig(a, b, x1)[0]
+        s_ghi[0] = g_next
+        n = 1
+        while n > 0:
+            n -= 1
+            x0, x1, g0, g1, depth = s_lo[n], s_hi[n], s_glo[n], s_ghi[n], s_depth[n]
+            w = x1 - x0
+            if abs(g0) <= noise and abs(g1) <= noise:
+                return -1
+            change = g0 * g1 <= 0.0
+            if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * m2 + noise:
+                continue
+            gm, d1, d2 = _trig2(a, b, 0.5 * (x0 + x1))
+            local = min(m2, abs(d2) + 0.5 * w * m3 + 1e-12 * m2)
+            if change and abs(d1) > 0.5 * w * local:
+                if found == roots.shape[0]:
+                    return -1
+                # g is monotone here: safeguarded Newton to g's noise (as _roots_of_g).
+                x = x0 - g0 * (x1 - x0) / (g1 - g0) if g1 != g0 else 0.5 * (x0 + x1)
+                for _ in range(8):
+                    gx, dx = _trig(a, b, x)
+                    if abs(gx) <= noise:
+                        break
+                    if (gx < 0.0) == (g0 < 0.0):
+                        x0, g0 = x, gx
+                    else:
+                        x1 = x
+                    nx = x - gx / (dx if dx != 0.0 else 1e-300)
+                    x = nx if x0 < nx < x1 else 0.5 * (x0 + x1)
+                roots[found] = x
+                found += 1
+                continue
+            if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * local + noise:
+                continue
+            if depth == 2:
+                return -1
+            sub = w / _SUBDIVIDE
+            prev = g0
+            for j in range(_SUBDIVIDE):
+                s_lo[n], s_hi[n], s_glo[n], s_depth[n] = x0 + sub * j, x0 + sub * (j + 1), \
+                    prev, depth + 1
+                prev = g1 if j == _SUBDIVIDE - 1 else _trig(a, b, s_hi[n])[0]
+                s_ghi[n] = prev
+                n += 1
+    return found
+
+
+@_kernel
+def warm_nearest(params, F, T, seed, q, out):
+    """
+    ``kernels.warm_solve``, completed where its cheap certificate fails: ``RobotModel._ik_local``.
+
+    Then :func:`window_nearest` looks for the nearest solution among the roots of g within
+    the warm answer's step of the seed's theta6. Where that does not settle it, the local
+    solve runs on the seed's three other branches too (a seed near full stretch, a fold or
+    the shoulder's dead line may sit across from its solution) and the window is searched
+    again, within the best step found (or ``WARM_RADIUS``).
+
+    :return: ``kernels.NO_RESULT``, ``VERIFIED`` or ``CERTIFIED``, as ``warm_solve``; q and
+        out filled as it fills them (iterations 0 for an answer of the window).
+    """
+    theta, P = np.empty(6), np.empty(12)
+    code = _warm_solve(params, F, T, seed, q, out, theta, P)
+    if code == CERTIFIED:
+        return code
+    q2, out2 = np.empty(6), np.empty(4)
+    if code == VERIFIED and out[3] <= params[_I_WARM_RADIUS]:
+        if _window_answer(params, P, T, seed, out[3], q, out, q2):
+            return CERTIFIED
+    best = out[3] if code == VERIFIED else math.inf
+    sh0, el0 = arm_branch(params, params[_I_SIGN + 1] * seed[1] + params[_I_SHIFT + 1],
+                          params[_I_SIGN + 2] * seed[2] + params[_I_SHIFT + 2])
+    improved = False
+    for k in range(1, 4):
+        sh = -sh0 if k >= 2 else sh0
+        el = -el0 if k % 2 == 1 else el0
+        c2 = warm_branch(params, T, seed, q2, out2, theta, P, sh, el)
+        if c2 != NO_RESULT and out2[3] < best:
+            best = out2[3]
+            for j in range(6):
+                q[j] = q2[j]
+            for j in range(4):
+                out[j] = out2[j]
+            code = c2
+            improved = True
+    if code == CERTIFIED or not improved and code == VERIFIED:
+        return code
+    if _window_answer(params, P, T, seed, min(best, params[_I_WARM_RADIUS]), q, out, q2):
+        return CERTIFIED
+    return code
+
+
+@_kernel
+def _window_answer(params, P, T, seed, radius, q, out, scratch):
+    """
+    Run :func:`window_nearest` within ``radius``; where it answers, its FK-verified answer.
+
+    ``q`` and ``out`` (the best warm answer so far, or nothing when ``out[3]`` is inf) are
+    overwritten with it. The window must find a solution at least as near as that one, to
+    rounding: a check of its rows. :return: True when it answered.
+    """
+    step = window_nearest(params, P, T, seed, radius, scratch)
+    best = out[3] if out[3] >= 0.0 else math.inf
+    if not (step >= 0.0 and step <= min(best, radius) + 1e-9):
+        return False
+    pe, oe = fk_residual(params, scratch, T)
+    if not (pe <= params[_I_TOL] and oe <= params[_I_TOL]):
+        return False
+    for j in range(6):
+        q[j] = scratch[j]
+    out[0], out[1], out[2], out[3] = 0.0, pe, oe, step
+    return True
+
+
+@_kernel
+def window_nearest(params, P, T, seed, radius, q):
+    """
+    Find the solution nearest ``seed`` when one lies within ``radius`` (rad, every joint).
+
+    The warm certificate of last resort, where ``kernels.locally_unique``'s cheap bounds fail
+    (near full stretch or fold, mostly). A solution within ``radius`` of the seed has its
+    theta6 within ``radius`` of the seed's, and every solution's theta6 is a root of g. The
+    roots of g in that window, isolated by the enumeration's rigorous tests and given their
+    branches as the enumeration does, therefore hold every such solution: the nearest of
+    them, at the winding nearest the seed within the limits, is the answer.
+
+    :param P: ndarray (12,), the flange pose floats. :param seed: ndarray (6,), the seed (rad).
+    :param q: ndarray (6,), filled with the nearest solution when there is one.
+    :return: its largest joint move from the seed (rad); inf when no solution lies within
+        ``radius``; -1 where the window needs more than the enumeration's root isolation and
+        polishing (an undecided interval, a root the enumeration would scan).
+    """
+    a, b = np.empty(_D + 1), np.empty(_D + 1)
+    clean, m2, noise = _spectrum(params, P, a, b)
+    if not clean:
+        return -1.0
+    centre = params[_I_SIGN + 5] * seed[5] + params[_I_SHIFT + 5]
+    half = radius + CERT_SLACK
+    roots = np.empty(8)
+    nr = _window_roots(a, b, m2, noise, centre - half, centre + half, roots)
+    if nr < 0:
+        return -1.0
+    theta = np.empty((4 * 8, 6))
+    branch = np.empty((4 * 8, 2))
+    unresolved = np.empty(_CAP_SPANS)
+    counts = np.zeros(2, dtype=np.int64)
+    if not _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
+        return -1.0
+    if counts[1] > 0:
+        return -1.0
+    best = math.inf
+    for i in range(counts[0]):
+        d = 0.0
+        for j in range(6):
+            v = params[_I_SIGN + j] * (theta[i, j] - params[_I_SHIFT + j])
+            v += TWO_PI * np.rint((seed[j] - v) / TWO_PI)    # the winding nearest the seed
+            if not params[_I_LO + j] <= v <= params[_I_HI + j]:
+                d = math.inf
+                break
+            theta[i, j] = v
+            d = max(d, abs(v - seed[j]))
+        if d <= half and d < best:
+            best = d
+            for j in range(6):
+                q[j] = theta[i, j]
+    return best
 
 
 # --------------------------------------------------------------------------------------------
@@ -1460,9 +1654,9 @@ def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_r
     largest joint move (the first such row, as numpy's argmin).
 
     :param q_out: ndarray (6,), filled with the nearest (rad) when one is within limits.
-    :param info: ndarray (3,), filled with (rows within limits, position error (m),
-        orientation error (rad) of q_out).
-    :return: the number of solutions (before windings), or HANDOFF.
+    :param info: ndarray (4,), filled with (rows within limits, position error (m),
+        orientation error (rad) of q_out, solutions enumerated).
+    :return: the number of solutions with ``extra`` (before windings), or HANDOFF.
     """
     Q = np.empty((_CAP_RAW + 1, 6))
     branch = np.empty((_CAP_RAW, 2))
@@ -1471,18 +1665,19 @@ def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_r
                            merge_noise)
     if k < 0:
         return k
+    rows = k
     if has_extra:
         for j in range(6):
             Q[k, j] = extra[j]
-        k += 1
-    Qw = np.empty((8 * k + 8, 6))
-    m = windings_within_limits(params, Q[:k], Qw)
+        rows += 1
+    Qw = np.empty((8 * rows + 8, 6))
+    m = windings_within_limits(params, Q[:rows], Qw)
     while m == FULL:
         Qw = np.empty((4 * Qw.shape[0], 6))
-        m = windings_within_limits(params, Q[:k], Qw)
-    info[0] = m
+        m = windings_within_limits(params, Q[:rows], Qw)
+    info[0], info[3] = m, k
     if m == 0:
-        return k
+        return rows
     best, best_d = 0, math.inf
     for i in range(m):
         d = 0.0
@@ -1493,4 +1688,4 @@ def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_r
     for j in range(6):
         q_out[j] = Qw[best, j]
     info[1], info[2] = fk_residual(params, q_out, T)
-    return k
+    return rows

@@ -453,7 +453,18 @@ def _warm_solve(params, F, T, seed, q, out, theta, P):
         theta[j] = params[_I_SIGN + j] * seed[j] + params[_I_SHIFT + j]
     shoulder, elbow = arm_branch(params, theta[1], theta[2])
     flange_floats(params, F, P)
-    t6, f, iterations, slope = local_solve(params, P, theta[5], shoulder, elbow,
+    return warm_branch(params, T, seed, q, out, theta, P, shoulder, elbow)
+
+
+@_kernel
+def warm_branch(params, T, seed, q, out, theta, P, shoulder, elbow):
+    """
+    :func:`_warm_solve` on the branch (shoulder, elbow), whatever the seed's own branch.
+
+    :param P: ndarray (12,), the flange pose floats. :param theta: ndarray (6,), scratch.
+    """
+    t6, f, iterations, slope = local_solve(params, P, params[_I_SIGN + 5] * seed[5]
+                                           + params[_I_SHIFT + 5], shoulder, elbow,
                                            _LOCAL_ITERATIONS)
     if not abs(f) <= _WARM_F_TOL:
         return NO_RESULT

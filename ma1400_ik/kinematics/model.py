@@ -316,6 +316,7 @@ class RobotModel:
             if result is not None:
                 return self._check_step(result, ref if seed_q is not None else None, max_step)
         Q, branches, pos_err, ori_err = self._verified_solutions(T)
+        enumerated = Q.shape[0]
         if local is not None:
             # Verified but not certified nearest: it competes with the enumeration.
             Q = np.concatenate([Q, local.q[None]])
@@ -327,7 +328,7 @@ class RobotModel:
             return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
                                     'is within the joint limits.' % Q.shape[0])
         best = Qw[int(np.argmin(np.max(np.abs(Qw - ref), axis=-1)))]
-        message = 'Solved by enumerating all %d solutions.' % Q.shape[0]
+        message = 'Solved by enumerating all %d solutions.' % enumerated
         member = self._nearest_continuum_member(T, Q, best, ref)
         if member is not None:
             best = member
@@ -627,7 +628,7 @@ class RobotModel:
         q, out = np.empty(6), np.empty(4)
         T = np.ascontiguousarray(T)
         F = T if self._plain else self._flange_pose(T)
-        code = kernels.warm_solve(self._kernel_params, F, T, seed_q, q, out)
+        code = enumeration.warm_nearest(self._kernel_params, F, T, seed_q, q, out)
         if code == kernels.NO_RESULT:
             return None, False
         iterations, pe, oe, _ = out.tolist()
@@ -646,7 +647,7 @@ class RobotModel:
         F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
         if math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12:
             return None                      # a continuum: _nearest_continuum_member's
-        q, info = np.empty(6), np.empty(3)
+        q, info = np.empty(6), np.empty(4)
         extra = local.q if local is not None else q
         k = enumeration.nearest(self._kernel_params, F, T, _kernel_array(ref),
                                 _kernel_array(extra), local is not None, q, info,
@@ -660,7 +661,8 @@ class RobotModel:
             return IKResult.failure('joint_limits', '%d solution(s) reach the target, but none '
                                     'is within the joint limits.' % k)
         return IKResult(True, q, 'success', 0, float(info[1]), float(info[2]),
-                        'Solved by enumerating all %d solutions.' % k, self.branch_of(q))
+                        'Solved by enumerating all %d solutions.' % int(info[3]),
+                        self.branch_of(q))
 
     def _ik_path_kernel(self, Ts, prev, n, max_step, Q, ok):
         """
