@@ -135,8 +135,12 @@ def test_axis_search_forms(name):
         lo, hi = -np.pi, np.pi
         col = np.empty((4, 1))
         scratch = np.empty(6)
-        for theta1 in rng.uniform(-np.pi, np.pi, 8):
-            enumeration._axis_grid_column(prm, P, theta1, lo, hi, col, 0)
+        grid = enumeration._AXIS_THETA1
+        for j in rng.integers(0, grid.size, 8):
+            theta1 = grid[j]
+            cols = np.empty((4, grid.size))
+            enumeration._axis_grid_column(prm, P, j, lo, hi, cols)
+            col[:, 0] = cols[:, j]
             for row in range(4):
                 f_k = enumeration._axis_f(prm, P, theta1, row, lo, hi, scratch)
                 f_py = offset_wrist._axis_values(

@@ -208,12 +208,29 @@ def _push_flat(flat_lo, flat_hi, n, lo, hi):
 
 
 @_kernel
-def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
+def _on_axis(params, P, lo, hi):
+    """
+    Tell whether C stays within ``_AXIS_HANDOFF`` of axis 1 for all theta6 in [lo, hi].
+
+    C moves at most a5 per radian of theta6, so |C_xy(lo)| + a5 (hi - lo) bounds it.
+    """
+    a5 = params[_I_A5]
+    ct, st = math.cos(lo), math.sin(lo)
+    cx = P[9] - a5 * (ct * P[0] - st * P[3])
+    cy = P[10] - a5 * (ct * P[1] - st * P[4])
+    return math.hypot(cx, cy) + a5 * (hi - lo) < ow._AXIS_HANDOFF
+
+
+@_kernel
+def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, counts):
     """
     Isolate and close the real roots of g in [0, 2 pi) (``offset_wrist._candidate_t6``).
 
     Fills ``roots`` and the flat stretches ``flat_lo``/``flat_hi`` (merged within 1e-3 rad),
-    and ``counts`` = (roots, flats). :return: False when a buffer would overflow.
+    and ``counts`` = (roots, flats). With ``near_axis`` (the axis search runs), an undecided
+    interval where C stays within ``_AXIS_HANDOFF`` of axis 1 is dropped, not subdivided:
+    the axis search answers there, and a root or flat of g there would be discarded anyway.
+    :return: False when a buffer would overflow.
     """
     lo = np.empty(_CAP_INTERVALS)
     hi = np.empty(_CAP_INTERVALS)
@@ -272,6 +289,8 @@ def _roots_of_g(a, b, m2, noise, roots, flat_lo, flat_hi, counts):
                         unique[i] = abs(g1) > 0.5 * width * local
                     elif min(abs(glo[i]), abs(ghi[i])) > width * width / 8.0 * local + noise:
                         maybe = False
+                if maybe and near_axis and not unique[i] and _on_axis(params, P, lo[i], hi[i]):
+                    maybe = False
                 keep[i] = maybe
                 if maybe:
                     m += 1
@@ -785,6 +804,32 @@ def _reach_cos(params, P, t6, shoulder):
 
 
 @_kernel
+def _branch_phi_value(params, P, t6, shoulder, phi):
+    """:func:`_branch_phi`'s f alone (the same arithmetic, no angles)."""
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    K, sigma = math.cos(phi), math.sin(phi)
+    X = params[_I_A2] * K + params[_I_L]
+    Y = params[_I_A2] * sigma
+    norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
+    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
+    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+
+
+@_kernel
 def _branch_phi(params, P, t6, shoulder, phi, theta):
     """
     f_b at t6 with the elbow set by its signed angle phi (``branch._branch_scalar_phi``).
@@ -845,6 +890,13 @@ def _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, fo
 
 
 @_kernel
+def _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded):
+    """:func:`_psi_value`'s f alone."""
+    tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
+    return _branch_phi_value(params, P, tv, shoulder, math.pi - psi if folded else psi)
+
+
+@_kernel
 def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branch, n):
     """
     Append one shoulder's solutions near the reach boundary inside [t_lo, t_hi].
@@ -875,25 +927,23 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     slope = -level * direction * kappa
     m = 401
     step = 2.0 * psi_max / (m - 1)
-    scratch = np.empty(6)
     prev_psi = -psi_max
-    prev = _psi_value(params, P, prev_psi, t_b, direction, kappa, level, slope, shoulder,
-                      folded, scratch)
+    prev = _psi_f(params, P, prev_psi, t_b, direction, kappa, level, slope, shoulder,
+                  folded)
     for i in range(1, m):
         psi = -psi_max + i * step if i < m - 1 else psi_max
-        f = _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded,
-                       scratch)
+        f = _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded)
         if prev * f <= 0.0:
             # Bisection to rounding (offset_wrist._bisect_scalar on F_scalar).
             lo, hi = prev_psi, psi
-            flo = _psi_value(params, P, lo, t_b, direction, kappa, level, slope, shoulder,
-                             folded, scratch)
+            flo = _psi_f(params, P, lo, t_b, direction, kappa, level, slope, shoulder,
+                         folded)
             root = 0.0
             done = False
             while hi - lo > 4e-16 * max(1.0, abs(lo)):
                 mid = 0.5 * (lo + hi)
-                fm = _psi_value(params, P, mid, t_b, direction, kappa, level, slope,
-                                shoulder, folded, scratch)
+                fm = _psi_f(params, P, mid, t_b, direction, kappa, level, slope, shoulder,
+                            folded)
                 if fm == 0.0:
                     root, done = mid, True
                     break
@@ -1011,6 +1061,7 @@ def _scan(params, P, a, b, npts, theta, branch, n):
 
 _AXIS_T6 = ow._AXIS_T6
 _AXIS_THETA1 = ow._AXIS_THETA1
+_AXIS_C1, _AXIS_S1 = np.cos(_AXIS_THETA1), np.sin(_AXIS_THETA1)
 _AXIS_FINE = ow._AXIS_FINE
 _AXIS_ROOTS = (1.0, 1.0, -1.0, -1.0)
 _AXIS_ELBOWS = (1.0, -1.0, 1.0, -1.0)
@@ -1128,29 +1179,42 @@ def _axis_f(params, P, theta1, row, lo, hi, scratch):
 
 
 @_kernel
-def _axis_grid_column(params, P, theta1, lo, hi, f, j):
+def _axis_grid_column(params, P, j, lo, hi, f):
     """
-    Fill f[:, j] with the four axis-search rows at theta1, as :func:`_axis_f` would.
+    Fill f[:, j] with the four axis-search rows at theta1 = ``_AXIS_THETA1[j]``.
 
-    The same arithmetic, with what the rows share computed once: the plane's ratio and
-    phase, and per closed-form root its theta6, C and z4.
+    :func:`_axis_f`'s values, with what the rows share computed once and fewer
+    transcendentals: theta1's cosine and sine from a table, and each closed-form root's
+    cosine and sine from the ratio and phase of the plane condition instead of from theta6.
+    (They agree with :func:`_axis_f` to rounding; brackets are closed on :func:`_axis_f`.)
     """
-    ratio, phase = _axis_ratio(params, P, theta1)
+    c1, s1 = _AXIS_C1[j], _AXIS_S1[j]
+    A = c1 * P[1] - s1 * P[0]
+    B = c1 * P[4] - s1 * P[3]
+    D = c1 * P[10] - s1 * P[9]
+    a5 = params[_I_A5]
+    h = math.hypot(A, B)
+    R = a5 * h
+    ratio = D / R if R > 0.0 else math.inf
     if not abs(ratio) <= 1.0:
         for row in range(4):
             f[row, j] = math.nan
         return
-    a5 = params[_I_A5]
-    c1, s1 = math.cos(theta1), math.sin(theta1)
+    alpha = math.acos(ratio)
+    phase = math.atan2(B, A)
+    cos_phase, sin_phase = A / h, B / h
+    sin_alpha = math.sqrt(max(1.0 - ratio * ratio, 0.0))
     centre = 0.5 * (lo + hi)
     for k in range(2):
         root = 1.0 if k == 0 else -1.0
-        t6 = root * math.acos(ratio) - phase
+        t6 = root * alpha - phase
         t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
         if not lo <= t6 <= hi:
             f[2 * k, j] = f[2 * k + 1, j] = math.nan
             continue
-        ct, st = math.cos(t6), math.sin(t6)
+        # cos and sin of root * alpha - phase.
+        ct = ratio * cos_phase + root * sin_alpha * sin_phase
+        st = root * sin_alpha * cos_phase - ratio * sin_phase
         x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
         Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
         wx, wy, wz = P[6], P[7], P[8]
@@ -1186,7 +1250,7 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
     scratch = np.empty(6)
     f = np.empty((4, G))
     for j in range(G):
-        _axis_grid_column(params, P, _AXIS_THETA1[j], lo, hi, f, j)
+        _axis_grid_column(params, P, j, lo, hi, f)
     cap = 512
     b_row = np.empty(cap, dtype=np.int64)
     b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
@@ -1359,7 +1423,7 @@ def solve_all(params, P, theta, branch):
     lo = np.empty(2 * _CAP_SPANS)
     hi = np.empty(2 * _CAP_SPANS)
     counts = np.zeros(2, dtype=np.int64)
-    if not _roots_of_g(a, b, m2, noise, roots, lo, hi, counts):
+    if not _roots_of_g(params, P, a, b, m2, noise, n_axis > 0, roots, lo, hi, counts):
         return HANDOFF
     nf = counts[1]
     unresolved = np.empty(_CAP_SPANS)
