@@ -830,6 +830,40 @@ def _branch_phi_value(params, P, t6, shoulder, phi):
 
 
 @_kernel
+def _branch_phi_pair(params, P, t6, shoulder, phi):
+    """:func:`_branch_phi_value` at phi and at -phi (the other elbow), sharing the rest."""
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    rho = math.hypot(Cx, Cy)
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    if rho > 1e-300:
+        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
+    else:
+        c1, s1 = 1.0, 0.0
+    Px = shoulder * rho - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    K, sigma = math.cos(phi), math.sin(phi)
+    X = params[_I_A2] * K + params[_I_L]
+    norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
+    radial = c1 * z4x + s1 * z4y
+    out0, out1 = 0.0, 0.0
+    for e in range(2):
+        Y = params[_I_A2] * (sigma if e == 0 else -sigma)
+        n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+        c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
+        s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
+        f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+        if e == 0:
+            out0 = f
+        else:
+            out1 = f
+    return out0, out1
+
+
+@_kernel
 def _branch_phi(params, P, t6, shoulder, phi, theta):
     """
     f_b at t6 with the elbow set by its signed angle phi (``branch._branch_scalar_phi``).
@@ -874,11 +908,30 @@ def _branch_phi(params, P, t6, shoulder, phi, theta):
 @_kernel
 def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
     """theta6 where the elbow angle is exactly psi (``_scan_reach_boundary``'s ``t6_of``)."""
-    tv = t_b + direction * psi * psi / (2.0 * kappa)
+    delta = direction * psi * psi / (2.0 * kappa)
     target = level * math.cos(psi)
+    if not abs(delta) < 1e-2:
+        tv = t_b + delta
+        for _ in range(ow._PSI_NEWTON):
+            tv -= (_reach_cos(params, P, tv, shoulder) - target) / slope
+        return tv
+    # theta6 stays within 1e-2 of t_b: its cosine and sine by the addition formula, with
+    # Taylor series of delta's (their first omitted terms are below 1e-20).
+    cb, sb = math.cos(t_b), math.sin(t_b)
+    a5 = params[_I_A5]
     for _ in range(ow._PSI_NEWTON):
-        tv -= (_reach_cos(params, P, tv, shoulder) - target) / slope
-    return tv
+        d2 = delta * delta
+        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
+        sd = delta * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
+        ct, st = cb * cd - sb * sd, sb * cd + cb * sd
+        Cx = P[9] - a5 * (ct * P[0] - st * P[3])
+        Cy = P[10] - a5 * (ct * P[1] - st * P[4])
+        Cz = P[11] - a5 * (ct * P[2] - st * P[5])
+        Px = shoulder * math.sqrt(Cx * Cx + Cy * Cy) - params[_I_A1]
+        Py = params[_I_D1] - Cz
+        K = (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+        delta -= (K - target) / slope
+    return t_b + delta
 
 
 @_kernel
@@ -887,6 +940,14 @@ def _psi_value(params, P, psi, t_b, direction, kappa, level, slope, shoulder, fo
     """Evaluate f along the elbow-angle parametrisation at psi (angles into ``theta``)."""
     tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
     return _branch_phi(params, P, tv, shoulder, math.pi - psi if folded else psi, theta)
+
+
+@_kernel
+def _psi_pair(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded):
+    """:func:`_psi_f` at psi and at -psi: theta6 is even in psi, so it is placed once."""
+    tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
+    # Elbow angle psi (pi - psi folded); -psi is the other sign of its sine either way.
+    return _branch_phi_pair(params, P, tv, shoulder, math.pi - psi if folded else psi)
 
 
 @_kernel
@@ -927,12 +988,19 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     slope = -level * direction * kappa
     m = 401
     step = 2.0 * psi_max / (m - 1)
+    # The grid is symmetric (psi_i = -psi_(m-1-i)), and theta6 is even in psi: both halves
+    # come from one placement of theta6 each.
+    fs = np.empty(m)
+    for i in range(m // 2 + 1):
+        psi = -psi_max + i * step if i > 0 else -psi_max
+        f_mirror, f_here = _psi_pair(params, P, -psi, t_b, direction, kappa, level, slope,
+                                     shoulder, folded)
+        fs[i], fs[m - 1 - i] = f_here, f_mirror
     prev_psi = -psi_max
-    prev = _psi_f(params, P, prev_psi, t_b, direction, kappa, level, slope, shoulder,
-                  folded)
+    prev = fs[0]
     for i in range(1, m):
         psi = -psi_max + i * step if i < m - 1 else psi_max
-        f = _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded)
+        f = fs[i]
         if prev * f <= 0.0:
             # Bisection to rounding (offset_wrist._bisect_scalar on F_scalar).
             lo, hi = prev_psi, psi
