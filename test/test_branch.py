@@ -75,10 +75,11 @@ def test_all_four_branches_at_once(name):
         for i, t in enumerate(t6.tolist()):
             enumeration._scan_column(prm, P, t, f, ok, i)
             abs_py = branch._abs_branch_values(g, Pf, t)
-            abs_k = np.empty(4)
+            abs_k = np.empty(6)
             enumeration._abs_branch_values(prm, P, t, abs_k)
             for k, (sh, el) in enumerate(BRANCH_ROWS):
                 f_s, _, K = branch.branch_scalar(g, Pf, t, sh, el, angles=True)
+                assert abs(abs_k[4 + k // 2] - enumeration._reach_cos(prm, P, t, sh)) <= 1e-15
                 assert abs(f[k, i] - f_s) <= F_TOL
                 assert ok[k // 2, i] == (abs(K) <= 1.0 + 1e-12)
                 if abs(K) <= 1.0 + 1e-12:

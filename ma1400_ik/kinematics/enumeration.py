@@ -251,20 +251,36 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     m3 = 0.0
     for k in range(_D + 1):
         m3 += k * k * k * (abs(a[k]) + abs(b[k]))
-    g0 = 0.0
+    # g on the grid a quarter turn at a time: at t + m pi / 2 each harmonic k is its value
+    # at t turned by k m quarter turns, so per harmonic class k mod 4 two sums at t give g
+    # at all four points (half the products of summing each point).
+    quarter = _GRID // 4
+    for i in range(quarter):
+        A0 = A1 = A2 = A3 = B0 = B1 = B2 = B3 = 0.0
+        for k in range(_D + 1):
+            c, s = _GRID_COS[i, k], _GRID_SIN[i, k]
+            x = a[k] * c + b[k] * s           # harmonic k at t
+            y = b[k] * c - a[k] * s           # ... a quarter turn on
+            r = k % 4
+            if r == 0:
+                A0 += x
+                B0 += y
+            elif r == 1:
+                A1 += x
+                B1 += y
+            elif r == 2:
+                A2 += x
+                B2 += y
+            else:
+                A3 += x
+                B3 += y
+        glo[i] = A0 + A1 + A2 + A3
+        glo[i + quarter] = A0 + B1 - A2 - B3
+        glo[i + 2 * quarter] = A0 - A1 + A2 - A3
+        glo[i + 3 * quarter] = A0 - B1 - A2 + B3
     for i in range(_GRID):
-        s = 0.0
-        for k in range(_D + 1):
-            s += _GRID_COS[i, k] * a[k]
-        for k in range(_D + 1):
-            s += _GRID_SIN[i, k] * b[k]
-        glo[i] = s
-        if i == 0:
-            g0 = s
-        else:
-            ghi[i - 1] = s
+        ghi[i] = glo[i + 1] if i + 1 < _GRID else glo[0]
         lo[i], hi[i] = _GRID_T[i], _GRID_T[i + 1]
-    ghi[_GRID - 1] = g0
     n = _GRID
     nb = nf = 0
     width = 2.0 * math.pi / _GRID
@@ -567,7 +583,10 @@ def window_nearest(params, P, T, seed, radius, q):
 
 @_kernel
 def _abs_branch_values(params, P, t6, out):
-    """|f_b(t6)| of the four branches (inf out of reach): ``branch._abs_branch_values``."""
+    """
+    Fill out[:4] with |f_b(t6)| of the four branches (inf out of reach), as
+    ``branch._abs_branch_values``, and out[4:6] with the elbow cosines K of both shoulders.
+    """
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
@@ -590,6 +609,7 @@ def _abs_branch_values(params, P, t6, out):
         reachable = abs(K) <= _REACH
         root = math.sqrt(1.0 - K * K) if -1.0 < K < 1.0 else 0.0
         X = a2 * K + L
+        out[5 if shoulder < 0.0 else 4] = K
         for elbow in (1.0, -1.0):
             if not reachable:
                 out[k] = math.inf
@@ -604,18 +624,19 @@ def _abs_branch_values(params, P, t6, out):
 
 @_kernel
 def _polish(params, P, t, sh, el):
-    """Safeguarded Newton on one f_b: ``offset_wrist._polish_scalar``. :return: (t, f)."""
+    """Safeguarded secant on one f_b: ``offset_wrist._polish_scalar``. :return: (t, f)."""
     f = branch_value(params, P, t, sh, el)
+    if f == 0.0:
+        return t, f
+    slope = (branch_value(params, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
     for _ in range(4):
-        if f == 0.0:
-            break
-        slope = (branch_value(params, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
-        if slope == 0.0:
+        if slope == 0.0 or f == 0.0:
             break
         step = min(max(-f / slope, -1e-2), 1e-2)
         f_new = branch_value(params, P, t + step, sh, el)
         if not abs(f_new) < abs(f):
             break
+        slope = (f_new - f) / step
         t, f = t + step, f_new
     return t, f
 
@@ -640,7 +661,7 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
     Fills rows ``theta``/``branch`` and ``unresolved`` (the t6 that would not polish);
     ``counts`` = (rows, unresolved). :return: False when a buffer would overflow.
     """
-    af = np.empty(4)
+    af = np.empty(6)
     n = nu = 0
     for i in range(nr):
         t6 = roots[i]
@@ -652,8 +673,7 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
             unresolved[nu] = t6
             nu += 1
             continue
-        k_front = abs(_reach_cos(params, P, t6, 1.0))
-        k_back = abs(_reach_cos(params, P, t6, -1.0))
+        k_front, k_back = abs(af[4]), abs(af[5])
         if 1.0 < k_front < 1.0 + ow._BEYOND_REACH or 1.0 < k_back < 1.0 + ow._BEYOND_REACH:
             # One shoulder is just out of reach here: the root may be its two elbows meeting
             # beyond the reach boundary (scanned), whatever else vanishes.

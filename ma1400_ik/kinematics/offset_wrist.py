@@ -773,18 +773,22 @@ def _assign_and_polish(geom, pose, t):
 
 
 def _polish_scalar(geom, P, t, sh, el, iterations=4):
-    """Safeguarded Newton on one f_b (forward-difference slope, steps within 1e-2 rad)."""
+    """
+    Safeguarded secant on one f_b: a forward-difference slope first, then the secant of the
+    last two points; steps within 1e-2 rad, each one lowering |f_b|.
+    """
     f = branch_scalar(geom, P, t, sh, el)
+    if f == 0.0:
+        return t, f
+    slope = (branch_scalar(geom, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
     for _ in range(iterations):
-        if f == 0.0:
-            break
-        slope = (branch_scalar(geom, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
-        if slope == 0.0:
+        if slope == 0.0 or f == 0.0:
             break
         step = min(max(-f / slope, -1e-2), 1e-2)
         f_new = branch_scalar(geom, P, t + step, sh, el)
         if not abs(f_new) < abs(f):
             break
+        slope = (f_new - f) / step
         t, f = t + step, f_new
     return t, f
 
