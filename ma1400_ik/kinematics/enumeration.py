@@ -584,8 +584,10 @@ def window_nearest(params, P, T, seed, radius, q):
 @_kernel
 def _abs_branch_values(params, P, t6, out):
     """
-    Fill out[:4] with |f_b(t6)| of the four branches (inf out of reach), as
-    ``branch._abs_branch_values``, and out[4:6] with the elbow cosines K of both shoulders.
+    Fill out (6,) with |f_b(t6)| of the four branches and the elbow cosines of the shoulders.
+
+    out[:4] as ``branch._abs_branch_values`` (inf out of reach); out[4:6] the elbow cosine K
+    of the front and back shoulder (as :func:`_reach_cos`).
     """
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
@@ -868,7 +870,6 @@ def _branch_phi_pair(params, P, t6, shoulder, phi):
     K, sigma = math.cos(phi), math.sin(phi)
     X = params[_I_A2] * K + params[_I_L]
     norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
-    radial = c1 * z4x + s1 * z4y
     out0, out1 = 0.0, 0.0
     for e in range(2):
         Y = params[_I_A2] * (sigma if e == 0 else -sigma)

@@ -774,8 +774,10 @@ def _assign_and_polish(geom, pose, t):
 
 def _polish_scalar(geom, P, t, sh, el, iterations=4):
     """
-    Safeguarded secant on one f_b: a forward-difference slope first, then the secant of the
-    last two points; steps within 1e-2 rad, each one lowering |f_b|.
+    Polish a root of one f_b by a safeguarded secant method.
+
+    A forward-difference slope first, then the secant of the last two points; steps within
+    1e-2 rad, each one lowering |f_b|.
     """
     f = branch_scalar(geom, P, t, sh, el)
     if f == 0.0:
