@@ -262,7 +262,9 @@ def test_hunted_poses_match_the_dense_reference(name, q):
 
 
 # Found by the same hunt and still open: at exact full stretch with theta5 exactly 0 or pi
-# both paths return no row where the dense search finds two.
+# both paths return no row where the dense search finds two. C is also 0.45 mm (wu2015) and
+# 0.08 mm (ma1400) from axis 1 there: the stretch-and-axis case, which the axis search does
+# not resolve (it has no elbow-angle search across the reach boundary).
 HUNT_OPEN = [
     ('wu2015', [-0.7099346625623189, -0.0903533808517123, -1.3231149675460232,
                 -0.5493834991156494, 0.0, 2.260361587731846]),
