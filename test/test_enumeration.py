@@ -261,11 +261,10 @@ def test_hunted_poses_match_the_dense_reference(name, q):
         assert r.success and np.abs(r.q - q).max() < 1e-6
 
 
-# Found by the same hunt and still open: at exact full stretch with theta5 exactly 0 or pi
-# both paths return no row where the dense search finds two. C is also 0.45 mm (wu2015) and
-# 0.08 mm (ma1400) from axis 1 there: the stretch-and-axis case, which the axis search does
-# not resolve (it has no elbow-angle search across the reach boundary).
-HUNT_OPEN = [
+# Found by the same hunt: exact full stretch with theta5 exactly 0 or pi, and C 0.45 mm
+# (wu2015) and 0.08 mm (ma1400) from axis 1. Both paths returned no row where the dense
+# search finds two, until the axis search followed the elbow angle across the reach boundary.
+HUNT_STRETCH_ON_AXIS = [
     ('wu2015', [-0.7099346625623189, -0.0903533808517123, -1.3231149675460232,
                 -0.5493834991156494, 0.0, 2.260361587731846]),
     ('ma1400', [-1.9715039383187651, -0.11697776466443788, 1.2679114584199251,
@@ -273,11 +272,16 @@ HUNT_OPEN = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason='exact full stretch with theta5 = 0 or pi: missed')
-@pytest.mark.parametrize('name, q', HUNT_OPEN)
-def test_exact_stretch_with_theta5_zero_or_pi(name, q):
+@pytest.mark.parametrize('compiled', [True, False], ids=['compiled', 'numpy'])
+@pytest.mark.parametrize('name, q', HUNT_STRETCH_ON_AXIS)
+def test_exact_stretch_with_theta5_zero_or_pi(monkeypatch, name, q, compiled):
+    from reference_ik import reference_solutions
+    monkeypatch.setattr(kernels, 'ENABLED', compiled and kernels.ENABLED)
     model = RobotModel.builtin(name)
     q = np.array(q)
-    S = model.ik_all(model.fk(q), within_limits=False)
-    assert S.shape[0] > 0
+    T = model.fk(q)
+    S = model.ik_all(T, within_limits=False)
+    R = model.theta_to_q(reference_solutions(model, model.flange_pose(T), singular=True))
+    assert S.shape[0] == R.shape[0] == 2
+    assert wrapped_gap(S, R) < 1e-6
     assert np.abs((S - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() < 1e-6

@@ -443,9 +443,30 @@ def stretch_on_axis(model, rng, offset, phi):
     return t
 
 
-@pytest.mark.xfail(strict=True, reason='full stretch with C within 1e-3 m of axis 1 at once '
-                   '(codimension 2): the theta1 search has no elbow-angle search at the '
-                   'reach boundary, and the theta6 search leaves that region to it')
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_stretch_with_c_1mm_from_axis(name):
+    """
+    Full stretch (elbow angle 0..1e-5) with C 1e-3 m from axis 1: nearly always exact.
+
+    The axis search follows the elbow angle across the reach boundary. Before it did, all
+    16 of these poses had defects on both geometries; now 0 (paper) and 1 (real, a row
+    4.9e-6 rad off, beyond the 1e-6 this judge allows), which this test holds.
+    """
+    model = geometry(name)
+    rng = np.random.default_rng(21)
+    bad = 0
+    for i in range(16):
+        phi = (0.0, 1e-9, 1e-7, 1e-5)[i % 4]
+        theta = stretch_on_axis(model, rng, 1e-3 * rng.choice([-1.0, 1.0]),
+                                phi * rng.choice([-1.0, 1.0]))
+        bad += bool(judge(model, theta))
+    assert bad <= 1
+
+
+@pytest.mark.xfail(strict=True, reason='full stretch with C within 1e-9..1e-5 m of axis 1 at '
+                   'once (codimension 2): the theta1 search follows the elbow angle across '
+                   'the reach boundary, but there the plane condition and the reach meet '
+                   'too (1e-3 m now passes)')
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_stretch_and_axis_at_once(name):
     model = geometry(name)

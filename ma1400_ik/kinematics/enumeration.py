@@ -1205,9 +1205,13 @@ def _axis_ratio(params, P, theta1):
 
 
 @_kernel
-def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta):
+def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta, use_phi=False,
+                phi=0.0):
     """
     Evaluate f along the axis search at theta1 (``offset_wrist._axis_values``).
+
+    With ``use_phi`` the elbow is set by its signed angle ``phi`` instead of by K (as
+    ``branch._branch_terms`` does with phi; ``elbow`` is then ignored).
 
     :return: (f, t6, radial sign): f is NaN where undefined (the plane misses C's circle,
         theta6 leaves [lo, hi], or the arm cannot reach). With ``angles``, fills ``theta``
@@ -1232,10 +1236,14 @@ def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta):
     Px = r - params[_I_A1]
     Py = params[_I_D1] - Cz
     P2 = Px * Px + Py * Py
-    K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
-    if not abs(K) <= _REACH:
-        return math.nan, t6, 0.0
-    sigma = elbow * math.sqrt(max(1.0 - K * K, 0.0))
+    if use_phi:
+        K, sigma = math.cos(phi), math.sin(phi)
+        P2 = math.sqrt(P2 * (params[_I_K_SUB] + params[_I_K_DIV] * K))
+    else:
+        K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
+        if not abs(K) <= _REACH:
+            return math.nan, t6, 0.0
+        sigma = elbow * math.sqrt(max(1.0 - K * K, 0.0))
     X = params[_I_A2] * K + params[_I_L]
     Y = params[_I_A2] * sigma
     n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
@@ -1325,6 +1333,161 @@ def _axis_grid_column(params, P, j, lo, hi, f):
             c23n = n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]
             s23n = n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]
             f[2 * k + e, j] = -(c23n * z4z + s23n * radial) / P2
+
+
+@_kernel
+def _axis_reach(params, P, theta1, root, lo, hi):
+    """Return the elbow cosine K along axis-search root ``root`` at theta1 (NaN: none)."""
+    ratio, phase = _axis_ratio(params, P, theta1)
+    if not abs(ratio) <= 1.0:
+        return math.nan
+    t6 = root * math.acos(ratio) - phase
+    centre = 0.5 * (lo + hi)
+    t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
+    if not lo <= t6 <= hi:
+        return math.nan
+    a5 = params[_I_A5]
+    ct, st = math.cos(t6), math.sin(t6)
+    Cx = P[9] - a5 * (ct * P[0] - st * P[3])
+    Cy = P[10] - a5 * (ct * P[1] - st * P[4])
+    Cz = P[11] - a5 * (ct * P[2] - st * P[5])
+    Px = math.cos(theta1) * Cx + math.sin(theta1) * Cy - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+
+
+@_kernel
+def _axis_reach_near(params, P, theta1, root):
+    """
+    Return :func:`_axis_reach`'s K (or NaN) without the window test.
+
+    theta6's cosine and sine come from the plane condition's ratio and phase (as in
+    ``_axis_grid_column``), not from theta6.
+    """
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    A = c1 * P[1] - s1 * P[0]
+    B = c1 * P[4] - s1 * P[3]
+    D = c1 * P[10] - s1 * P[9]
+    a5 = params[_I_A5]
+    h = math.hypot(A, B)
+    if not a5 * h > 0.0:
+        return math.nan
+    ratio = D / (a5 * h)
+    if not abs(ratio) <= 1.0:
+        return math.nan
+    sin_alpha = math.sqrt(1.0 - ratio * ratio)
+    ct = (ratio * A + root * sin_alpha * B) / h
+    st = (root * sin_alpha * A - ratio * B) / h
+    Cx = P[9] - a5 * (ct * P[0] - st * P[3])
+    Cy = P[10] - a5 * (ct * P[1] - st * P[4])
+    Cz = P[11] - a5 * (ct * P[2] - st * P[5])
+    Px = c1 * Cx + s1 * Cy - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+
+
+@_kernel
+def _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root):
+    """theta1 where the axis search's elbow angle is exactly psi (even in psi); NaN: none."""
+    x = t_b + direction * psi * psi / (2.0 * kappa)
+    target = level * math.cos(psi)
+    for _ in range(ow._PSI_NEWTON):
+        k = _axis_reach_near(params, P, x, root)
+        if not math.isfinite(k):
+            return math.nan
+        x -= (k - target) / slope
+    return x
+
+
+@_kernel
+def _axis_psi(params, P, psi, t_b, direction, kappa, level, slope, root, folded, lo, hi,
+              angles, theta):
+    """Evaluate the axis search at elbow angle psi (theta1 placed so K = cos psi): (f, radial)."""
+    x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
+    if not math.isfinite(x):
+        return math.nan, 0.0
+    f, _, radial = _axis_point(params, P, x, root, 1.0, lo, hi, angles, theta, True,
+                               math.pi - psi if folded else psi)
+    return f, radial
+
+
+@_kernel
+def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch, n):
+    """
+    Append one axis-search root's solutions near the reach boundary between t_in and t_out.
+
+    ``offset_wrist._axis_reach_boundary``: over the signed elbow angle psi, theta1 placed so
+    that K(theta1) = cos(psi). :return: the new row count, or HANDOFF.
+    """
+    inside, outside = t_in, t_out
+    for _ in range(60):
+        mid = 0.5 * (inside + outside)
+        k = _axis_reach(params, P, mid, root, lo, hi)
+        if not math.isfinite(k):
+            return n
+        if abs(k) <= _REACH:
+            inside = mid
+        else:
+            outside = mid
+    t_b = inside
+    direction = 1.0 if t_in > t_out else -1.0
+    probe = 1e-6
+    k_probe = _axis_reach(params, P, t_b + direction * probe, root, lo, hi)
+    k_b = _axis_reach(params, P, t_b, root, lo, hi)
+    if not (math.isfinite(k_probe) and math.isfinite(k_b)):
+        return n
+    kappa = (1.0 - min(abs(k_probe), 1.0)) / probe
+    if not kappa > 0.0:
+        return n
+    folded = k_b < 0.0
+    level = -1.0 if folded else 1.0
+    slope = -level * direction * kappa
+    psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
+    m = 401
+    step = 2.0 * psi_max / (m - 1)
+    scratch = np.empty(6)
+    # theta1 is even in psi: one placement serves the grid point and its mirror.
+    fs = np.empty(m)
+    for i in range(m // 2 + 1):
+        psi = -psi_max + i * step if i > 0 else -psi_max
+        x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
+        if not math.isfinite(x):
+            fs[i] = fs[m - 1 - i] = math.nan
+            continue
+        fs[i] = _axis_point(params, P, x, root, 1.0, lo, hi, False, scratch, True,
+                            math.pi - psi if folded else psi)[0]
+        fs[m - 1 - i] = _axis_point(params, P, x, root, 1.0, lo, hi, False, scratch, True,
+                                    math.pi + psi if folded else -psi)[0]
+    prev_psi = -psi_max
+    prev = fs[0]
+    for i in range(1, m):
+        psi = -psi_max + i * step if i < m - 1 else psi_max
+        f = fs[i]
+        if math.isfinite(prev) and math.isfinite(f) and prev * f <= 0.0:
+            a, b, fa = prev_psi, psi, prev
+            while b - a > 4e-16 * max(1.0, abs(a)):
+                mid = 0.5 * (a + b)
+                fm = _axis_psi(params, P, mid, t_b, direction, kappa, level, slope, root,
+                               folded, lo, hi, False, scratch)[0]
+                if not math.isfinite(fm):
+                    fm = 0.0
+                if fm == 0.0:
+                    a = b = mid
+                    break
+                if fm * fa > 0.0:
+                    a, fa = mid, fm
+                else:
+                    b = mid
+            if n == _CAP_RAW:
+                return HANDOFF
+            fr, radial = _axis_psi(params, P, 0.5 * (a + b), t_b, direction, kappa, level,
+                                   slope, root, folded, lo, hi, True, theta[n])
+            if math.isfinite(fr) and abs(fr) < 1e-9:
+                branch[n, 0] = radial
+                branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
+                n += 1
+        prev_psi, prev = psi, f
+    return n
 
 
 @_kernel
@@ -1422,6 +1585,27 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
                 else:
                     b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
                 nb += 1
+    # Where the arm stops reaching (|K| = 1, full stretch or fold) a root's two elbows meet:
+    # searched over the elbow angle (f is NaN beyond; the theta6 search does the same).
+    h = _AXIS_THETA1[1] - _AXIS_THETA1[0]
+    for k in range(2):
+        root = _AXIS_ROOTS[2 * k]
+        for j in range(G - 1):
+            if math.isfinite(f[2 * k, j]) == math.isfinite(f[2 * k, j + 1]):
+                continue
+            k_j = _axis_reach(params, P, _AXIS_THETA1[j], root, lo, hi)
+            k_k = _axis_reach(params, P, _AXIS_THETA1[j + 1], root, lo, hi)
+            if not (math.isfinite(k_j) and math.isfinite(k_k)):
+                continue
+            if (abs(k_j) <= _REACH) == (abs(k_k) <= _REACH):
+                continue
+            if abs(k_j) <= _REACH:
+                t_in, t_out = _AXIS_THETA1[j], _AXIS_THETA1[j + 1]
+            else:
+                t_in, t_out = _AXIS_THETA1[j + 1], _AXIS_THETA1[j]
+            n = _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch, n)
+            if n < 0:
+                return HANDOFF
     for i in range(nb):
         row = b_row[i]
         x = _illinois(params, P, b_a[i], b_b[i], b_fa[i], b_fb[i], True, float(row), 0.0, lo,

@@ -530,6 +530,86 @@ def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
     return np.where(np.isfinite(t6) & (np.abs(K) <= 1.0 + 1e-12), f, np.nan), t6
 
 
+def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=401):
+    """
+    Solutions of one axis-search root near a reach boundary between theta1 t_in and t_out.
+
+    ``_scan_reach_boundary`` with theta1 for theta6: the signed elbow angle psi is the
+    variable, theta1 = t_b + dir psi^2 / (2 kappa) corrected so that K(theta1) = cos(psi)
+    exactly, and both elbows form one smooth function of psi (at t_in the arm reaches, at
+    t_out it does not; theta6 follows from theta1 in closed form, ``_axis_t6``).
+
+    :return: list of (theta (6,), branch (2,)).
+    """
+    def reach_k(x):
+        t6 = _axis_t6(geom, pose, np.array([x]), root, lo, hi)
+        if not np.isfinite(t6[0]):
+            return None
+        return float(_branch_terms(geom, pose, t6, 1.0, 1.0, theta1=np.array([x]))[3][0])
+
+    inside, outside = t_in, t_out
+    for _ in range(60):
+        mid = 0.5 * (inside + outside)
+        k = reach_k(mid)
+        if k is None:
+            return []
+        if abs(k) <= 1.0 + 1e-12:
+            inside = mid
+        else:
+            outside = mid
+    t_b = inside
+    direction = 1.0 if t_in > t_out else -1.0          # from t_b into the reach
+    probe = 1e-6
+    k_probe, k_b = reach_k(t_b + direction * probe), reach_k(t_b)
+    if k_probe is None or k_b is None:
+        return []
+    kappa = (1.0 - min(abs(k_probe), 1.0)) / probe
+    if not kappa > 0.0:
+        return []
+    folded = k_b < 0.0
+    level = -1.0 if folded else 1.0
+    slope = -level * direction * kappa
+    psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
+
+    def theta1_of(psi):
+        x = t_b + direction * psi * psi / (2.0 * kappa)
+        target = level * math.cos(psi)
+        for _ in range(_PSI_NEWTON):
+            k = reach_k(x)
+            if k is None:
+                return None
+            x -= (k - target) / slope
+        return x
+
+    def F(psi, angles=False):
+        x = theta1_of(psi)
+        if x is None:
+            return (math.nan, None) if angles else math.nan
+        t6 = _axis_t6(geom, pose, np.array([x]), root, lo, hi)
+        if not np.isfinite(t6[0]):
+            return (math.nan, None) if angles else math.nan
+        phi = math.pi - psi if folded else psi
+        out = branch_eval(geom, pose, t6, 1.0, 1.0, angles=angles, phi=np.array([phi]),
+                          theta1=np.array([x]))
+        if not angles:
+            return float(out[0])
+        r = _branch_terms(geom, pose, t6, 1.0, 1.0, phi=np.array([phi]),
+                          theta1=np.array([x]))[2]
+        return float(out[0][0]), (out[1][0], 1.0 if r[0] >= 0.0 else -1.0)
+
+    sv = np.linspace(-psi_max, psi_max, n)
+    Fv = np.array([F(float(x)) for x in sv])
+    found = []
+    for i in np.flatnonzero(np.isfinite(Fv[:-1]) & np.isfinite(Fv[1:])
+                            & (Fv[:-1] * Fv[1:] <= 0.0)):
+        psi = _bisect_scalar(lambda x: np.nan_to_num(F(x)), float(sv[i]), float(sv[i + 1]))
+        f, (theta, radial) = F(psi, angles=True)
+        if math.isfinite(f) and abs(f) < 1e-9:
+            elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
+            found.append((theta, np.array([radial, elbow])))
+    return found
+
+
 def _scan_axis(geom, pose, lo, hi):
     """
     Solutions whose C lies within ``_AXIS_NEAR`` of axis 1, for theta6 in [lo, hi].
@@ -609,8 +689,22 @@ def _scan_axis(geom, pose, lo, hi):
             fs, fe = f_in[ends], f_end[ends]
             fa = np.concatenate([fa, np.where(start <= end, fs, fe)])
             fb = np.concatenate([fb, np.where(start <= end, fe, fs)])
-    if row.size == 0:
+    # Where the arm stops reaching (|K| = 1, full stretch or fold) the two elbows of a root
+    # meet: searched over the elbow angle, as the theta6 search does.
+    extra = []
+    h = float(grid[1] - grid[0])
+    for k in range(0, 4, 2):
+        K = _axis_reach(geom, pose, grid, roots[k, 0], lo, hi)
+        inside = np.abs(K) <= 1.0 + 1e-12
+        defined = np.isfinite(K)
+        for j in np.flatnonzero(defined[:-1] & defined[1:] & (inside[:-1] != inside[1:])):
+            t_in, t_out = (grid[j], grid[j + 1]) if inside[j] else (grid[j + 1], grid[j])
+            extra += _axis_reach_boundary(geom, pose, float(t_in), float(t_out),
+                                          roots[k, 0], lo, hi, h)
+    if row.size == 0 and not extra:
         return np.zeros((0, 6)), np.zeros((0, 2))
+    if row.size == 0:
+        return np.array([e[0] for e in extra]), np.array([e[1] for e in extra])
     root, elbow = roots[row, 0], elbows[row, 0]
 
     def evaluate(t):
@@ -619,13 +713,24 @@ def _scan_axis(geom, pose, lo, hi):
     x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
     f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
     good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
-    if not good.any():
+    if not good.any() and not extra:
         return np.zeros((0, 6)), np.zeros((0, 2))
     x, t6, elbow = x[good], t6[good], elbow[good]
     _, theta, _ = branch_eval(geom, pose, t6, 1.0, elbow, theta1=x)
     r = _branch_terms(geom, pose, t6, 1.0, elbow, theta1=x)[2]
     branch = np.stack([np.where(r >= 0.0, 1.0, -1.0), elbow], axis=-1)
+    if extra:
+        theta = np.concatenate([theta.reshape(-1, 6), [e[0] for e in extra]])
+        branch = np.concatenate([branch.reshape(-1, 2), [e[1] for e in extra]])
     return theta, branch
+
+
+def _axis_reach(geom, pose, theta1, root, lo, hi):
+    """Return the elbow cosine K along one axis-search root at theta1 (NaN: t6 undefined)."""
+    t6 = _axis_t6(geom, pose, theta1, root, lo, hi)
+    tv = np.where(np.isfinite(t6), t6, lo)
+    K = _branch_terms(geom, pose, tv, 1.0, 1.0, theta1=theta1)[3]
+    return np.where(np.isfinite(t6), K, np.nan)
 
 
 def _subtract_intervals(windows, holes):
