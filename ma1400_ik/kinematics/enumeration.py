@@ -826,34 +826,8 @@ def _reach_cos(params, P, t6, shoulder):
 
 
 @_kernel
-def _branch_phi_value(params, P, t6, shoulder, phi):
-    """:func:`_branch_phi`'s f alone (the same arithmetic, no angles)."""
-    a5 = params[_I_A5]
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
-    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
-    rho = math.hypot(Cx, Cy)
-    wx, wy, wz = P[6], P[7], P[8]
-    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
-    if rho > 1e-300:
-        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    Px = shoulder * rho - params[_I_A1]
-    Py = params[_I_D1] - Cz
-    K, sigma = math.cos(phi), math.sin(phi)
-    X = params[_I_A2] * K + params[_I_L]
-    Y = params[_I_A2] * sigma
-    norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
-    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
-    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
-    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
-
-
-@_kernel
 def _branch_phi_pair(params, P, t6, shoulder, phi):
-    """:func:`_branch_phi_value` at phi and at -phi (the other elbow), sharing the rest."""
+    """Evaluate :func:`_branch_phi`'s f at elbow angle phi and at -phi (the other elbow)."""
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
@@ -975,7 +949,7 @@ def _psi_pair(params, P, psi, t_b, direction, kappa, level, slope, shoulder, fol
 def _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded):
     """:func:`_psi_value`'s f alone."""
     tv = _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder)
-    return _branch_phi_value(params, P, tv, shoulder, math.pi - psi if folded else psi)
+    return _branch_phi_pair(params, P, tv, shoulder, math.pi - psi if folded else psi)[0]
 
 
 @_kernel
