@@ -826,8 +826,12 @@ def _reach_cos(params, P, t6, shoulder):
 
 
 @_kernel
-def _branch_phi_pair(params, P, t6, shoulder, phi):
-    """Evaluate :func:`_branch_phi`'s f at elbow angle phi and at -phi (the other elbow)."""
+def _phi_arm(params, P, t6, shoulder, phi):
+    """
+    Return what f_b at t6 with the elbow angle phi needs, whichever elbow's sign it takes.
+
+    :return: (c1, s1, Px, Py, K, sigma, X, norm, z4x, z4y, z4z, x5x, x5y, x5z).
+    """
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
@@ -844,18 +848,27 @@ def _branch_phi_pair(params, P, t6, shoulder, phi):
     K, sigma = math.cos(phi), math.sin(phi)
     X = params[_I_A2] * K + params[_I_L]
     norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
-    out0, out1 = 0.0, 0.0
-    for e in range(2):
-        Y = params[_I_A2] * (sigma if e == 0 else -sigma)
-        n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-        c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
-        s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
-        f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
-        if e == 0:
-            out0 = f
-        else:
-            out1 = f
-    return out0, out1
+    return c1, s1, Px, Py, K, sigma, X, norm, z4x, z4y, z4z, x5x, x5y, x5z
+
+
+@_kernel
+def _phi_f(params, c1, s1, Px, Py, sigma, X, norm, z4x, z4y, z4z):
+    """Return (f, c23, s23) of :func:`_phi_arm`'s arm with the elbow's sine ``sigma``."""
+    Y = params[_I_A2] * sigma
+    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
+    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
+    return -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z, c23, s23
+
+
+@_kernel
+def _branch_phi_pair(params, P, t6, shoulder, phi):
+    """Evaluate :func:`_branch_phi`'s f at elbow angle phi and at -phi (the other elbow)."""
+    (c1, s1, Px, Py, K, sigma, X, norm, z4x, z4y, z4z, _, _,
+     _) = _phi_arm(params, P, t6, shoulder, phi)
+    f_plus = _phi_f(params, c1, s1, Px, Py, sigma, X, norm, z4x, z4y, z4z)[0]
+    f_minus = _phi_f(params, c1, s1, Px, Py, -sigma, X, norm, z4x, z4y, z4z)[0]
+    return f_plus, f_minus
 
 
 @_kernel
@@ -865,27 +878,9 @@ def _branch_phi(params, P, t6, shoulder, phi, theta):
 
     Fills ``theta`` (6,) with the DH angles there. :return: f.
     """
-    a5 = params[_I_A5]
-    ct, st = math.cos(t6), math.sin(t6)
-    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
-    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
-    rho = math.hypot(Cx, Cy)
-    wx, wy, wz = P[6], P[7], P[8]
-    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
-    if rho > 1e-300:
-        c1, s1 = shoulder * Cx / rho, shoulder * Cy / rho
-    else:
-        c1, s1 = 1.0, 0.0
-    Px = shoulder * rho - params[_I_A1]
-    Py = params[_I_D1] - Cz
-    K, sigma = math.cos(phi), math.sin(phi)
-    X = params[_I_A2] * K + params[_I_L]
-    Y = params[_I_A2] * sigma
-    norm = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
-    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-    c23 = (n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]) / norm
-    s23 = (n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]) / norm
-    f = -c1 * s23 * z4x - s1 * s23 * z4y - c23 * z4z
+    (c1, s1, Px, Py, K, sigma, X, norm, z4x, z4y, z4z, x5x, x5y,
+     x5z) = _phi_arm(params, P, t6, shoulder, phi)
+    f, c23, s23 = _phi_f(params, c1, s1, Px, Py, sigma, X, norm, z4x, z4y, z4z)
     theta3 = math.atan2(sigma, K) - params[_I_BETA]
     theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
     c4, s4 = math.cos(theta4), math.sin(theta4)
