@@ -4,7 +4,7 @@ Every form of the branch function f_b gives the same values (``kinematics.branch
 The numpy forms (``branch_eval``, ``branch_product``), the scalar ones (``branch_scalar``,
 ``_abs_branch_values``, ``_branch_scalar_phi``, ``_reach_cos``) and the compiled ones
 (``kernels.branch_value`` / ``branch_angles``, ``enumeration``'s ``branch_product``,
-``_scan_column``, ``_abs_branch_values``, ``_branch_phi``, ``_axis_grid_column``) are written
+``_scan_column``, ``_abs_branch_values``, ``_branch_phi``, ``_axis_grid``) are written
 apart; here they are pinned together on seeded random poses and angles of both arms.
 """
 
@@ -128,26 +128,29 @@ def test_elbow_angle_forms(name):
 
 
 @pytest.mark.parametrize('name', ARMS)
-def test_axis_search_forms(name):
+@pytest.mark.parametrize('window', [(-np.pi, np.pi), (-0.4, 1.3), (2.5, 4.0)])
+def test_axis_search_forms(name, window):
     rng = np.random.default_rng(9)
+    lo, hi = window
+    grid = enumeration._AXIS_THETA1
     for model, F, P in poses(name, 20):
         g, prm = model.geometry, model._kernel_params
         pose = branch.pose_vectors(F, g)
-        lo, hi = -np.pi, np.pi
-        col = np.empty((4, 1))
         scratch = np.empty(6)
-        grid = enumeration._AXIS_THETA1
-        for j in rng.integers(0, grid.size, 8):
+        cols = np.empty((4, grid.size))
+        enumeration._axis_grid(prm, P, lo, hi, cols)
+        for j in rng.integers(0, grid.size, 24):
             theta1 = grid[j]
-            cols = np.empty((4, grid.size))
-            enumeration._axis_grid_column(prm, P, j, lo, hi, cols)
-            col[:, 0] = cols[:, j]
             for row in range(4):
-                f_k = enumeration._axis_f(prm, P, theta1, row, lo, hi, scratch)
+                f_k, t6, _ = enumeration._axis_point(
+                    prm, P, theta1, enumeration._AXIS_ROOTS[row], enumeration._AXIS_ELBOWS[row],
+                    lo, hi, False, scratch)
                 f_py = offset_wrist._axis_values(
                     g, pose, np.array([theta1]), enumeration._AXIS_ROOTS[row],
                     enumeration._AXIS_ELBOWS[row], lo, hi)[0][0]
+                if np.isfinite(t6) and min(abs(t6 - lo), abs(t6 - hi)) < 1e-9:
+                    continue            # the window test may round either way at its ends
                 if np.isnan(f_py):
-                    assert np.isnan(f_k) and np.isnan(col[row, 0])
+                    assert np.isnan(f_k) and np.isnan(cols[row, j])
                 else:
-                    assert abs(f_k - f_py) <= F_TOL and abs(col[row, 0] - f_k) <= F_TOL
+                    assert abs(f_k - f_py) <= F_TOL and abs(cols[row, j] - f_k) <= F_TOL

@@ -976,7 +976,7 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
     level = -1.0 if folded else 1.0
     slope = -level * direction * kappa
-    m = 401
+    m = ow._PSI_POINTS
     step = 2.0 * psi_max / (m - 1)
     # The grid is symmetric (psi_i = -psi_(m-1-i)), and theta6 is even in psi: both halves
     # come from one placement of theta6 each.
@@ -1245,63 +1245,79 @@ def _axis_f(params, P, theta1, row, lo, hi, scratch):
 
 
 @_kernel
-def _axis_grid_column(params, P, j, lo, hi, f):
+def _axis_grid(params, P, lo, hi, f):
     """
-    Fill f[:, j] with the four axis-search rows at theta1 = ``_AXIS_THETA1[j]``.
+    Fill f (4, G) with the four axis-search rows on the whole grid ``_AXIS_THETA1``.
 
     :func:`_axis_f`'s values, with what the rows share computed once and fewer
-    transcendentals: theta1's cosine and sine from a table, and each closed-form root's
-    cosine and sine from the ratio and phase of the plane condition instead of from theta6.
-    (They agree with :func:`_axis_f` to rounding; brackets are closed on :func:`_axis_f`.)
+    transcendentals. theta1's cosine and sine come from a table. Each closed-form root's
+    cosine and sine come from the ratio and phase of the plane condition, and the window
+    test [lo, hi] is on the cosine of theta6's distance from the window's centre. Columns j
+    and j + G // 2 (theta1 half a turn apart) are one plane: they share the two values of
+    theta6 (with the roots swapped), C and z4, and differ in the sign of the radial
+    coordinate. (They agree with :func:`_axis_f` to rounding, which can differ at a window's
+    ends; brackets are closed on :func:`_axis_f`.)
     """
-    c1, s1 = _AXIS_C1[j], _AXIS_S1[j]
-    A = c1 * P[1] - s1 * P[0]
-    B = c1 * P[4] - s1 * P[3]
-    D = c1 * P[10] - s1 * P[9]
+    G = _AXIS_THETA1.shape[0]
+    half_turn = (G - 1) // 2
     a5 = params[_I_A5]
-    h = math.hypot(A, B)
-    R = a5 * h
-    ratio = D / R if R > 0.0 else math.inf
-    if not abs(ratio) <= 1.0:
-        for row in range(4):
-            f[row, j] = math.nan
-        return
-    alpha = math.acos(ratio)
-    phase = math.atan2(B, A)
-    cos_phase, sin_phase = A / h, B / h
-    sin_alpha = math.sqrt(max(1.0 - ratio * ratio, 0.0))
+    a1, d1, a2, L = params[_I_A1], params[_I_D1], params[_I_A2], params[_I_L]
+    k_sub, k_div = params[_I_K_SUB], params[_I_K_DIV]
+    cb, sb = params[_I_COS_BETA], params[_I_SIN_BETA]
+    wx, wy, wz = P[6], P[7], P[8]
+    half = 0.5 * (hi - lo)
+    whole = half >= math.pi
     centre = 0.5 * (lo + hi)
-    for k in range(2):
-        root = 1.0 if k == 0 else -1.0
-        t6 = root * alpha - phase
-        t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
-        if not lo <= t6 <= hi:
-            f[2 * k, j] = f[2 * k + 1, j] = math.nan
+    cc, sc, ch = math.cos(centre), math.sin(centre), math.cos(half)
+    for j in range(half_turn + 1):
+        c1, s1 = _AXIS_C1[j], _AXIS_S1[j]
+        A = c1 * P[1] - s1 * P[0]
+        B = c1 * P[4] - s1 * P[3]
+        D = c1 * P[10] - s1 * P[9]
+        h = math.hypot(A, B)
+        R = a5 * h
+        ratio = D / R if R > 0.0 else math.inf
+        if not abs(ratio) <= 1.0:
+            for row in range(4):
+                f[row, j] = f[row, j + half_turn] = math.nan
             continue
-        # cos and sin of root * alpha - phase.
-        ct = ratio * cos_phase + root * sin_alpha * sin_phase
-        st = root * sin_alpha * cos_phase - ratio * sin_phase
-        x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
-        Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
-        wx, wy, wz = P[6], P[7], P[8]
-        z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
-        r = c1 * Cx + s1 * Cy
-        Px = r - params[_I_A1]
-        Py = params[_I_D1] - Cz
-        P2 = Px * Px + Py * Py
-        K = (P2 - params[_I_K_SUB]) / params[_I_K_DIV]
-        if not abs(K) <= _REACH:
-            f[2 * k, j] = f[2 * k + 1, j] = math.nan
-            continue
-        root_k = math.sqrt(max(1.0 - K * K, 0.0))
-        X = params[_I_A2] * K + params[_I_L]
-        radial = c1 * z4x + s1 * z4y
-        for e in range(2):
-            Y = params[_I_A2] * (root_k if e == 0 else -root_k)
-            n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-            c23n = n_cos * params[_I_COS_BETA] + n_sin * params[_I_SIN_BETA]
-            s23n = n_sin * params[_I_COS_BETA] - n_cos * params[_I_SIN_BETA]
-            f[2 * k + e, j] = -(c23n * z4z + s23n * radial) / P2
+        cos_phase, sin_phase = A / h, B / h
+        sin_alpha = math.sqrt(max(1.0 - ratio * ratio, 0.0))
+        for k in range(2):
+            root = 1.0 if k == 0 else -1.0
+            # cos and sin of root * acos(ratio) - atan2(B, A).
+            ct = ratio * cos_phase + root * sin_alpha * sin_phase
+            st = root * sin_alpha * cos_phase - ratio * sin_phase
+            # Half a turn on, this theta6 is the other root's.
+            other = 2 * (1 - k)
+            if not (whole or ct * cc + st * sc >= ch):
+                f[2 * k, j] = f[2 * k + 1, j] = math.nan
+                f[other, j + half_turn] = f[other + 1, j + half_turn] = math.nan
+                continue
+            x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+            Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+            z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+            r = c1 * Cx + s1 * Cy
+            radial = c1 * z4x + s1 * z4y
+            Py = d1 - Cz
+            for side in range(2):
+                sign = 1.0 if side == 0 else -1.0
+                row = 2 * k if side == 0 else other
+                col = j if side == 0 else j + half_turn
+                Px = sign * r - a1
+                P2 = Px * Px + Py * Py
+                K = (P2 - k_sub) / k_div
+                if not abs(K) <= _REACH:
+                    f[row, col] = f[row + 1, col] = math.nan
+                    continue
+                root_k = math.sqrt(max(1.0 - K * K, 0.0))
+                X = a2 * K + L
+                for e in range(2):
+                    Y = a2 * (root_k if e == 0 else -root_k)
+                    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+                    c23n = n_cos * cb + n_sin * sb
+                    s23n = n_sin * cb - n_cos * sb
+                    f[row + e, col] = -(c23n * z4z + s23n * sign * radial) / P2
 
 
 @_kernel
@@ -1331,7 +1347,7 @@ def _axis_reach_near(params, P, theta1, root):
     Return :func:`_axis_reach`'s K (or NaN) without the window test.
 
     theta6's cosine and sine come from the plane condition's ratio and phase (as in
-    ``_axis_grid_column``), not from theta6.
+    ``_axis_grid``), not from theta6.
     """
     c1, s1 = math.cos(theta1), math.sin(theta1)
     A = c1 * P[1] - s1 * P[0]
@@ -1353,6 +1369,52 @@ def _axis_reach_near(params, P, theta1, root):
     Px = c1 * Cx + s1 * Cy - params[_I_A1]
     Py = params[_I_D1] - Cz
     return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+
+
+@_kernel
+def _axis_phi_pair(params, P, theta1, root, lo, hi, phi):
+    """
+    Return :func:`_axis_point`'s f at theta1 with elbow angles phi and -phi (NaN: none).
+
+    One evaluation for both: theta6 and C do not depend on the elbow, and the two angles
+    share K and differ in the sign of its sine. theta6's cosine and sine come from the plane
+    condition (as in :func:`_axis_grid`, window test included).
+    """
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    A = c1 * P[1] - s1 * P[0]
+    B = c1 * P[4] - s1 * P[3]
+    D = c1 * P[10] - s1 * P[9]
+    a5 = params[_I_A5]
+    h = math.hypot(A, B)
+    if not a5 * h > 0.0:
+        return math.nan, math.nan
+    ratio = D / (a5 * h)
+    if not abs(ratio) <= 1.0:
+        return math.nan, math.nan
+    sin_alpha = math.sqrt(1.0 - ratio * ratio)
+    ct = (ratio * A + root * sin_alpha * B) / h
+    st = (root * sin_alpha * A - ratio * B) / h
+    half = 0.5 * (hi - lo)
+    centre = 0.5 * (lo + hi)
+    if half < math.pi and ct * math.cos(centre) + st * math.sin(centre) < math.cos(half):
+        return math.nan, math.nan
+    x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
+    Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
+    wx, wy, wz = P[6], P[7], P[8]
+    z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+    Px = c1 * Cx + s1 * Cy - params[_I_A1]
+    Py = params[_I_D1] - Cz
+    K, sigma = math.cos(phi), math.sin(phi)
+    P2 = math.sqrt((Px * Px + Py * Py) * (params[_I_K_SUB] + params[_I_K_DIV] * K))
+    X = params[_I_A2] * K + params[_I_L]
+    radial = c1 * z4x + s1 * z4y
+    Y = params[_I_A2] * sigma
+    cb, sb = params[_I_COS_BETA], params[_I_SIN_BETA]
+    u_cos, u_sin = Px * X - Py * Y, Px * Y + Py * X          # elbow angle +phi
+    d_cos, d_sin = Px * X + Py * Y, Py * X - Px * Y          # elbow angle -phi
+    f_up = -((u_cos * cb + u_sin * sb) * z4z + (u_sin * cb - u_cos * sb) * radial) / P2
+    f_down = -((d_cos * cb + d_sin * sb) * z4z + (d_sin * cb - d_cos * sb) * radial) / P2
+    return f_up, f_down
 
 
 @_kernel
@@ -1412,7 +1474,7 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     level = -1.0 if folded else 1.0
     slope = -level * direction * kappa
     psi_max = math.sqrt(2.0 * kappa * 4.0 * h)
-    m = 401
+    m = ow._PSI_POINTS
     step = 2.0 * psi_max / (m - 1)
     scratch = np.empty(6)
     # theta1 is even in psi: one placement serves the grid point and its mirror.
@@ -1423,10 +1485,8 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
         if not math.isfinite(x):
             fs[i] = fs[m - 1 - i] = math.nan
             continue
-        fs[i] = _axis_point(params, P, x, root, 1.0, lo, hi, False, scratch, True,
-                            math.pi - psi if folded else psi)[0]
-        fs[m - 1 - i] = _axis_point(params, P, x, root, 1.0, lo, hi, False, scratch, True,
-                                    math.pi + psi if folded else -psi)[0]
+        fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, x, root, lo, hi,
+                                              math.pi - psi if folded else psi)
     prev_psi = -psi_max
     prev = fs[0]
     for i in range(1, m):
@@ -1470,8 +1530,7 @@ def _scan_axis(params, P, lo, hi, theta, branch, n):
     G = _AXIS_THETA1.shape[0]
     scratch = np.empty(6)
     f = np.empty((4, G))
-    for j in range(G):
-        _axis_grid_column(params, P, j, lo, hi, f)
+    _axis_grid(params, P, lo, hi, f)
     cap = 512
     b_row = np.empty(cap, dtype=np.int64)
     b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)

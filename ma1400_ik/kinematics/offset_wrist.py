@@ -102,6 +102,7 @@ _AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid 
 _AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
 _AXIS_ITERATIONS = 60
 _PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
+_PSI_POINTS = 401        # grid of the signed elbow angle across a reach boundary
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
 _DIP_DEPTH = 1e-6        # a local minimum of |f_b| on a scan grid below this is refined
@@ -378,7 +379,7 @@ def _illinois(evaluate, lo, hi, flo, fhi, iterations):
     return x
 
 
-def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=401):
+def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=_PSI_POINTS):
     """
     Solutions of one shoulder near the reach boundary inside [t_lo, t_hi].
 
@@ -530,7 +531,7 @@ def _axis_values(geom, pose, theta1, root, elbow, lo, hi):
     return np.where(np.isfinite(t6) & (np.abs(K) <= 1.0 + 1e-12), f, np.nan), t6
 
 
-def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=401):
+def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=_PSI_POINTS):
     """
     Solutions of one axis-search root near a reach boundary between theta1 t_in and t_out.
 
