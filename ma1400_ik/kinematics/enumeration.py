@@ -948,6 +948,119 @@ def _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded
 
 
 @_kernel
+def _psi_eval(params, P, psi, t_b, direction, kappa, level, slope, which, folded, axis, lo,
+              hi, scratch):
+    """
+    Evaluate f across a reach boundary at elbow angle psi.
+
+    The theta6 search's f (``which`` is the shoulder) or, with ``axis``, the axis search's
+    (``which`` is the root; NaN reads 0).
+    """
+    if axis:
+        f = _axis_psi(params, P, psi, t_b, direction, kappa, level, slope, which, folded, lo,
+                      hi, False, scratch)[0]
+        return f if math.isfinite(f) else 0.0
+    return _psi_f(params, P, psi, t_b, direction, kappa, level, slope, which, folded)
+
+
+@_kernel
+def _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope, which, folded, axis, lo,
+                hi, scratch):
+    """A root of :func:`_psi_eval` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
+    fa = _psi_eval(params, P, a, t_b, direction, kappa, level, slope, which, folded, axis, lo,
+                   hi, scratch)
+    while b - a > 4e-16 * max(1.0, abs(a)):
+        mid = 0.5 * (a + b)
+        fm = _psi_eval(params, P, mid, t_b, direction, kappa, level, slope, which, folded, axis,
+                       lo, hi, scratch)
+        if fm == 0.0:
+            return mid
+        if fm * fa > 0.0:
+            a, fa = mid, fm
+        else:
+            b = mid
+    return 0.5 * (a + b)
+
+
+@_kernel
+def _psi_dip(params, P, a0, b0, t_b, direction, kappa, level, slope, which, folded, axis, lo,
+             hi, scratch, out):
+    """
+    Roots of :func:`_psi_eval` at a dip of |f| within [a0, b0] (``offset_wrist._dip_roots``).
+
+    :return: their number (0, 1 or 2), written to ``out``.
+    """
+    sign = 1.0 if _psi_eval(params, P, 0.5 * (a0 + b0), t_b, direction, kappa, level, slope,
+                            which, folded, axis, lo, hi, scratch) >= 0.0 else -1.0
+    a, b = a0, b0
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc = sign * _psi_eval(params, P, c, t_b, direction, kappa, level, slope, which, folded,
+                          axis, lo, hi, scratch)
+    fd = sign * _psi_eval(params, P, d, t_b, direction, kappa, level, slope, which, folded,
+                          axis, lo, hi, scratch)
+    while b - a > 1e-15 * max(1.0, abs(a)):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = sign * _psi_eval(params, P, c, t_b, direction, kappa, level, slope, which,
+                                  folded, axis, lo, hi, scratch)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = sign * _psi_eval(params, P, d, t_b, direction, kappa, level, slope, which,
+                                  folded, axis, lo, hi, scratch)
+    xm = 0.5 * (a + b)
+    fm = _psi_eval(params, P, xm, t_b, direction, kappa, level, slope, which, folded, axis, lo,
+                   hi, scratch)
+    if sign * fm < 0.0:
+        out[0] = _psi_bisect(params, P, a0, xm, t_b, direction, kappa, level, slope, which,
+                             folded, axis, lo, hi, scratch)
+        out[1] = _psi_bisect(params, P, xm, b0, t_b, direction, kappa, level, slope, which,
+                             folded, axis, lo, hi, scratch)
+        return 2
+    if abs(fm) <= _TOUCH:
+        out[0] = xm
+        return 1
+    return 0
+
+
+@_kernel
+def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, which, folded,
+               axis, lo, hi, scratch, roots):
+    """
+    Roots across a reach boundary from f on the psi grid ``fs`` (m,) over [-psi_max, psi_max].
+
+    Sign changes are bisected, then dips of |f| are refined (``offset_wrist``'s grid). NaN
+    values (axis search) take part in neither. :return: the number of roots in ``roots``.
+    """
+    m = fs.shape[0]
+    step = 2.0 * psi_max / (m - 1)
+    nr = 0
+    two = np.empty(2)
+    for i in range(m - 1):
+        a = -psi_max + i * step if i > 0 else -psi_max
+        b = -psi_max + (i + 1) * step if i < m - 2 else psi_max
+        if math.isfinite(fs[i]) and math.isfinite(fs[i + 1]) and fs[i] * fs[i + 1] <= 0.0:
+            roots[nr] = _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope,
+                                    which, folded, axis, lo, hi, scratch)
+            nr += 1
+    for i in range(1, m - 1):
+        left, mid, right = fs[i - 1], fs[i], fs[i + 1]
+        if not (abs(mid) <= abs(left) and abs(mid) <= abs(right) and abs(mid) < _DIP_DEPTH
+                and left * mid > 0.0 and right * mid > 0.0):
+            continue
+        a = -psi_max + (i - 1) * step if i > 1 else -psi_max
+        b = -psi_max + (i + 1) * step if i < m - 2 else psi_max
+        k = _psi_dip(params, P, a, b, t_b, direction, kappa, level, slope, which, folded, axis,
+                     lo, hi, scratch, two)
+        for j in range(k):
+            if nr < roots.shape[0]:
+                roots[nr] = two[j]
+                nr += 1
+    return nr
+
+
+@_kernel
 def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branch, n):
     """
     Append one shoulder's solutions near the reach boundary inside [t_lo, t_hi].
@@ -986,39 +1099,18 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
         f_mirror, f_here = _psi_pair(params, P, -psi, t_b, direction, kappa, level, slope,
                                      shoulder, folded)
         fs[i], fs[m - 1 - i] = f_here, f_mirror
-    prev_psi = -psi_max
-    prev = fs[0]
-    for i in range(1, m):
-        psi = -psi_max + i * step if i < m - 1 else psi_max
-        f = fs[i]
-        if prev * f <= 0.0:
-            # Bisection to rounding (offset_wrist._bisect_scalar on F_scalar).
-            lo, hi = prev_psi, psi
-            flo = _psi_f(params, P, lo, t_b, direction, kappa, level, slope, shoulder,
-                         folded)
-            root = 0.0
-            done = False
-            while hi - lo > 4e-16 * max(1.0, abs(lo)):
-                mid = 0.5 * (lo + hi)
-                fm = _psi_f(params, P, mid, t_b, direction, kappa, level, slope, shoulder,
-                            folded)
-                if fm == 0.0:
-                    root, done = mid, True
-                    break
-                if fm * flo > 0.0:
-                    lo, flo = mid, fm
-                else:
-                    hi = mid
-            if not done:
-                root = 0.5 * (lo + hi)
-            if n == _CAP_RAW:
-                return HANDOFF
-            _psi_value(params, P, root, t_b, direction, kappa, level, slope, shoulder, folded,
-                       theta[n])
-            branch[n, 0] = shoulder
-            branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
-            n += 1
-        prev_psi, prev = psi, f
+    roots = np.empty(m)
+    scratch = np.empty(6)
+    nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, shoulder,
+                    folded, False, 0.0, 0.0, scratch, roots)
+    for i in range(nr):
+        if n == _CAP_RAW:
+            return HANDOFF
+        _psi_value(params, P, roots[i], t_b, direction, kappa, level, slope, shoulder, folded,
+                   theta[n])
+        branch[n, 0] = shoulder
+        branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
+        n += 1
     return n
 
 
@@ -1487,35 +1579,18 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
             continue
         fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, x, root, lo, hi,
                                               math.pi - psi if folded else psi)
-    prev_psi = -psi_max
-    prev = fs[0]
-    for i in range(1, m):
-        psi = -psi_max + i * step if i < m - 1 else psi_max
-        f = fs[i]
-        if math.isfinite(prev) and math.isfinite(f) and prev * f <= 0.0:
-            a, b, fa = prev_psi, psi, prev
-            while b - a > 4e-16 * max(1.0, abs(a)):
-                mid = 0.5 * (a + b)
-                fm = _axis_psi(params, P, mid, t_b, direction, kappa, level, slope, root,
-                               folded, lo, hi, False, scratch)[0]
-                if not math.isfinite(fm):
-                    fm = 0.0
-                if fm == 0.0:
-                    a = b = mid
-                    break
-                if fm * fa > 0.0:
-                    a, fa = mid, fm
-                else:
-                    b = mid
-            if n == _CAP_RAW:
-                return HANDOFF
-            fr, radial = _axis_psi(params, P, 0.5 * (a + b), t_b, direction, kappa, level,
-                                   slope, root, folded, lo, hi, True, theta[n])
-            if math.isfinite(fr) and abs(fr) < 1e-9:
-                branch[n, 0] = radial
-                branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
-                n += 1
-        prev_psi, prev = psi, f
+    roots = np.empty(m)
+    nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, root, folded,
+                    True, lo, hi, scratch, roots)
+    for i in range(nr):
+        if n == _CAP_RAW:
+            return HANDOFF
+        fr, radial = _axis_psi(params, P, roots[i], t_b, direction, kappa, level, slope, root,
+                               folded, lo, hi, True, theta[n])
+        if math.isfinite(fr) and abs(fr) < 1e-9:
+            branch[n, 0] = radial
+            branch[n, 1] = 1.0 if math.sin(theta[n, 2] + params[_I_BETA]) >= 0.0 else -1.0
+            n += 1
     return n
 
 

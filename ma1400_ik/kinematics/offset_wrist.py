@@ -102,7 +102,7 @@ _AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid 
 _AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
 _AXIS_ITERATIONS = 60
 _PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
-_PSI_POINTS = 401        # grid of the signed elbow angle across a reach boundary
+_PSI_POINTS = 101        # grid of the signed elbow angle across a reach boundary
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _TOUCH = 1e-14           # |f_b| at the extremum of a dip below which it is a double root
 _DIP_DEPTH = 1e-6        # a local minimum of |f_b| on a scan grid below this is refined
@@ -289,15 +289,21 @@ def _refine_dip(geom, P, lo, hi, s, e):
     """
     Roots of f_b in [lo, hi] around a local minimum of |f_b| without a sign change.
 
-    The extremum of f_b is found by golden-section search: past zero, the two crossings are
+    :return: list of t6 (rad), from :func:`_dip_roots`.
+    """
+    return _dip_roots(lambda x: branch_scalar(geom, P, x, s, e), lo, hi)
+
+
+def _dip_roots(fb, lo, hi):
+    """
+    Roots of the scalar function fb in [lo, hi] around a local minimum of |fb| (no sign change).
+
+    The extremum of fb is found by golden-section search: past zero, the two crossings are
     bisected (a close pair near a fold); touching zero to rounding (``_TOUCH``), it is one
     double root; otherwise there is none (a near-miss is not a solution, however small).
 
-    :return: list of t6 (rad).
+    :return: list of the roots.
     """
-    def fb(x):
-        return branch_scalar(geom, P, x, s, e)
-
     sign = 1.0 if fb(0.5 * (lo + hi)) >= 0.0 else -1.0
     a, b = lo, hi
     c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
@@ -318,6 +324,21 @@ def _refine_dip(geom, P, lo, hi, s, e):
     if abs(fm) <= _TOUCH:
         return [xm]
     return []
+
+
+def _grid_dips(values):
+    """
+    Indices i of a grid's local minima of |f| below ``_DIP_DEPTH`` without a sign change.
+
+    :param values: ndarray (n,), f on the grid (NaN: undefined). :return: ndarray of i in
+        [1, n - 2]; the dip lies within grid points i - 1 and i + 1.
+    """
+    f = np.asarray(values)
+    left, mid, right = f[:-2], f[1:-1], f[2:]
+    with np.errstate(invalid='ignore'):
+        dip = ((np.abs(mid) <= np.abs(left)) & (np.abs(mid) <= np.abs(right))
+               & (np.abs(mid) < _DIP_DEPTH) & (left * mid > 0.0) & (right * mid > 0.0))
+    return np.flatnonzero(dip) + 1
 
 
 def _bisect_scalar(fb, lo, hi):
@@ -444,9 +465,12 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=_PSI
                                   math.pi - psi if folded else psi)
 
     Fv = F(sv)
+    roots = [_bisect_scalar(F_scalar, float(sv[i]), float(sv[i + 1]))
+             for i in np.flatnonzero(Fv[:-1] * Fv[1:] <= 0.0)]
+    for i in _grid_dips(Fv):
+        roots += _dip_roots(F_scalar, float(sv[i - 1]), float(sv[i + 1]))
     found = []
-    for i in np.flatnonzero(Fv[:-1] * Fv[1:] <= 0.0):
-        psi = _bisect_scalar(F_scalar, float(sv[i]), float(sv[i + 1]))
+    for psi in roots:
         theta = F(psi, angles=True)[1]
         elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
         found.append((theta, elbow))
@@ -600,10 +624,17 @@ def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=_PSI_POINTS
 
     sv = np.linspace(-psi_max, psi_max, n)
     Fv = np.array([F(float(x)) for x in sv])
+
+    def F_finite(x):
+        return np.nan_to_num(F(x))
+
+    roots = [_bisect_scalar(F_finite, float(sv[i]), float(sv[i + 1]))
+             for i in np.flatnonzero(np.isfinite(Fv[:-1]) & np.isfinite(Fv[1:])
+                                     & (Fv[:-1] * Fv[1:] <= 0.0))]
+    for i in _grid_dips(Fv):
+        roots += _dip_roots(F_finite, float(sv[i - 1]), float(sv[i + 1]))
     found = []
-    for i in np.flatnonzero(np.isfinite(Fv[:-1]) & np.isfinite(Fv[1:])
-                            & (Fv[:-1] * Fv[1:] <= 0.0)):
-        psi = _bisect_scalar(lambda x: np.nan_to_num(F(x)), float(sv[i]), float(sv[i + 1]))
+    for psi in roots:
         f, (theta, radial) = F(psi, angles=True)
         if math.isfinite(f) and abs(f) < 1e-9:
             elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
