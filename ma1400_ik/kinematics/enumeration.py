@@ -966,7 +966,7 @@ def _psi_eval(params, P, psi, t_b, direction, kappa, level, slope, which, folded
 @_kernel
 def _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope, which, folded, axis, lo,
                 hi, scratch):
-    """A root of :func:`_psi_eval` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
+    """Find a root of :func:`_psi_eval` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
     fa = _psi_eval(params, P, a, t_b, direction, kappa, level, slope, which, folded, axis, lo,
                    hi, scratch)
     while b - a > 4e-16 * max(1.0, abs(a)):
@@ -986,7 +986,7 @@ def _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope, which, fol
 def _psi_dip(params, P, a0, b0, t_b, direction, kappa, level, slope, which, folded, axis, lo,
              hi, scratch, out):
     """
-    Roots of :func:`_psi_eval` at a dip of |f| within [a0, b0] (``offset_wrist._dip_roots``).
+    Find the roots of :func:`_psi_eval` at a dip of |f| in [a0, b0] (``offset_wrist._dip_roots``).
 
     :return: their number (0, 1 or 2), written to ``out``.
     """
@@ -1028,7 +1028,7 @@ def _psi_dip(params, P, a0, b0, t_b, direction, kappa, level, slope, which, fold
 def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, which, folded,
                axis, lo, hi, scratch, roots):
     """
-    Roots across a reach boundary from f on the psi grid ``fs`` (m,) over [-psi_max, psi_max].
+    Find the roots across a reach boundary from f on the psi grid ``fs`` (m,), [-psi_max, psi_max].
 
     Sign changes are bisected, then dips of |f| are refined (``offset_wrist``'s grid). NaN
     values (axis search) take part in neither. :return: the number of roots in ``roots``.

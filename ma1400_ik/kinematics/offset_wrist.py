@@ -287,7 +287,7 @@ def _scan_interval(geom, pose, a, b, n=256):
 
 def _refine_dip(geom, P, lo, hi, s, e):
     """
-    Roots of f_b in [lo, hi] around a local minimum of |f_b| without a sign change.
+    Find the roots of f_b in [lo, hi] around a local minimum of |f_b| (no sign change).
 
     :return: list of t6 (rad), from :func:`_dip_roots`.
     """
@@ -296,7 +296,7 @@ def _refine_dip(geom, P, lo, hi, s, e):
 
 def _dip_roots(fb, lo, hi):
     """
-    Roots of the scalar function fb in [lo, hi] around a local minimum of |fb| (no sign change).
+    Find the roots of fb in [lo, hi] around a local minimum of |fb| without a sign change.
 
     The extremum of fb is found by golden-section search: past zero, the two crossings are
     bisected (a close pair near a fold); touching zero to rounding (``_TOUCH``), it is one
@@ -328,7 +328,7 @@ def _dip_roots(fb, lo, hi):
 
 def _grid_dips(values):
     """
-    Indices i of a grid's local minima of |f| below ``_DIP_DEPTH`` without a sign change.
+    Find the local minima of a grid's |f| below ``_DIP_DEPTH`` without a sign change.
 
     :param values: ndarray (n,), f on the grid (NaN: undefined). :return: ndarray of i in
         [1, n - 2]; the dip lies within grid points i - 1 and i + 1.
