@@ -57,6 +57,14 @@ _GRID_COS = np.ascontiguousarray(ow._GRID_COS)
 _GRID_SIN = np.ascontiguousarray(ow._GRID_SIN)
 _SUBDIVIDE = ow._SUBDIVIDE
 _LEVELS = ow._LEVELS
+# Offsets of a subdivision's points from its interval's start, per level (the sub-interval
+# width sub of level L is 2 pi / _GRID / _SUBDIVIDE^(L + 1)): the inner ends j sub
+# (j = 1 .. _SUBDIVIDE - 1) and the midpoints (j + 1/2) sub (j = 0 .. _SUBDIVIDE - 1).
+_SUB_WIDTH = 2.0 * np.pi / _GRID / float(_SUBDIVIDE) ** np.arange(1, _LEVELS + 1)
+_SUB_COS = np.cos(np.multiply.outer(_SUB_WIDTH, np.arange(1, _SUBDIVIDE)))
+_SUB_SIN = np.sin(np.multiply.outer(_SUB_WIDTH, np.arange(1, _SUBDIVIDE)))
+_MID_COS = np.cos(np.multiply.outer(_SUB_WIDTH, np.arange(_SUBDIVIDE) + 0.5))
+_MID_SIN = np.sin(np.multiply.outer(_SUB_WIDTH, np.arange(_SUBDIVIDE) + 0.5))
 _MAX_UNDECIDED = ow._MAX_UNDECIDED
 _AXIS_COS, _AXIS_SIN = ow._AXIS_COS, ow._AXIS_SIN
 _AXIS_NEAR = ow._AXIS_NEAR
@@ -127,6 +135,35 @@ def _trig2(a, b, t):
         g1 += k * (b[k] * ck - a[k] * sk)
         g2 -= k * k * (a[k] * ck + b[k] * sk)
     return g, g1, g2
+
+
+@_kernel
+def _trig_batch(a, b, cl, sl, oc, os_, work, g, g1, g2, derivatives):
+    """
+    Evaluate :func:`_trig` (with ``derivatives``, :func:`_trig2`) at m points t + offset_j.
+
+    :param cl, sl: cos and sin of t. :param oc, os_: ndarray (m,), the offsets' cosines and
+        sines (the points' own come by the addition formula). :param work: ndarray (4, >= m),
+        scratch. Fills g, g1, g2 (m,). The harmonics advance for all points together:
+        independent chains instead of one serial recurrence per point.
+    """
+    m = oc.shape[0]
+    c1, s1, ck, sk = work[0], work[1], work[2], work[3]
+    for j in range(m):
+        c1[j] = ck[j] = cl * oc[j] - sl * os_[j]
+        s1[j] = sk[j] = sl * oc[j] + cl * os_[j]
+        g[j] = a[0] + a[1] * ck[j] + b[1] * sk[j]
+        if derivatives:
+            g1[j] = b[1] * ck[j] - a[1] * sk[j]
+            g2[j] = -(a[1] * ck[j] + b[1] * sk[j])
+    for k in range(2, _D + 1):
+        for j in range(m):
+            c, s = ck[j] * c1[j] - sk[j] * s1[j], sk[j] * c1[j] + ck[j] * s1[j]
+            ck[j], sk[j] = c, s
+            g[j] += a[k] * c + b[k] * s
+            if derivatives:
+                g1[j] += k * (b[k] * c - a[k] * s)
+                g2[j] -= k * k * (a[k] * c + b[k] * s)
 
 
 @_kernel
@@ -246,6 +283,12 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     br_ghi = np.empty(_CAP_SPANS)
     keep = np.empty(_CAP_INTERVALS, dtype=np.bool_)
     unique = np.empty(_CAP_INTERVALS, dtype=np.bool_)
+    work = np.empty((4, _SUBDIVIDE))
+    inner = np.empty(_SUBDIVIDE - 1)
+    # g' and g'' at each interval's midpoint, filled when it is made by a subdivision.
+    mid1, mid2 = np.empty(_CAP_INTERVALS), np.empty(_CAP_INTERVALS)
+    nmid1, nmid2 = np.empty(_CAP_INTERVALS), np.empty(_CAP_INTERVALS)
+    mid0 = np.empty(_SUBDIVIDE)
     # m3 bounds the third derivative of g, so |g''| <= |g''(mid)| + (w / 2) m3 over an
     # interval of width w: a local bound on |g''|, far below m2 away from g's sharpest bends.
     m3 = 0.0
@@ -299,7 +342,10 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
                 unique[i] = False
                 if maybe:
                     # The same two tests with the local bound on |g''| (rigorous too).
-                    gm, g1, g2 = _trig2(a, b, 0.5 * (lo[i] + hi[i]))
+                    if level == 0:
+                        g1, g2 = _trig2(a, b, 0.5 * (lo[i] + hi[i]))[1:]
+                    else:
+                        g1, g2 = mid1[i], mid2[i]
                     local = min(m2, abs(g2) + 0.5 * width * m3 + 1e-12 * m2)
                     if change:
                         unique[i] = abs(g1) > 0.5 * width * local
@@ -341,12 +387,17 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
                 # 16 sub-intervals, end values kept and the inner ones evaluated.
                 sub = width / _SUBDIVIDE
                 base = rest * _SUBDIVIDE
+                cl, sl = math.cos(lo[i]), math.sin(lo[i])
+                _trig_batch(a, b, cl, sl, _SUB_COS[level], _SUB_SIN[level], work, inner,
+                            inner, inner, False)
+                _trig_batch(a, b, cl, sl, _MID_COS[level], _MID_SIN[level], work, mid0,
+                            nmid1[base:base + _SUBDIVIDE], nmid2[base:base + _SUBDIVIDE], True)
                 prev = glo[i]
                 for j in range(_SUBDIVIDE):
                     nlo[base + j] = lo[i] + sub * j
                     nhi[base + j] = lo[i] + sub * (j + 1)
                     nglo[base + j] = prev
-                    prev = ghi[i] if j == _SUBDIVIDE - 1 else _trig(a, b, nhi[base + j])[0]
+                    prev = ghi[i] if j == _SUBDIVIDE - 1 else inner[j]
                     nghi[base + j] = prev
                 rest += 1
         if rest == 0 or level == _LEVELS - 1:
@@ -357,6 +408,8 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
         hi, nhi = nhi, hi
         glo, nglo = nglo, glo
         ghi, nghi = nghi, ghi
+        mid1, nmid1 = nmid1, mid1
+        mid2, nmid2 = nmid2, mid2
     # Safeguarded Newton in every bracket, together (as offset_wrist: they stop together).
     x = np.empty(nb)
     for i in range(nb):
