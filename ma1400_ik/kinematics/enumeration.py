@@ -454,7 +454,15 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
         m3 += k * k * k * (abs(a[k]) + abs(b[k]))
     cap = 3 * _SUBDIVIDE + 1
     s_lo, s_hi, s_glo, s_ghi = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    s_d1, s_d2 = np.empty(cap), np.empty(cap)      # g', g'' at the midpoint (depth > 0)
     s_depth = np.empty(cap, dtype=np.int64)
+    # Per depth 1, 2: cos and sin of the offsets of a subdivision's inner ends and midpoints
+    # from its start (all intervals of one depth have one width), made when first needed.
+    tables = np.zeros((3, 4, _SUBDIVIDE))
+    made = np.zeros(3, dtype=np.bool_)
+    work = np.empty((4, _SUBDIVIDE))
+    inner = np.empty(_SUBDIVIDE - 1)
+    mid0, mid1, mid2 = np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE)
     n_top = max(1, int(math.ceil((hi - lo) / (TWO_PI / _GRID))))
     top = (hi - lo) / n_top
     found = 0
@@ -474,7 +482,10 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
             change = g0 * g1 <= 0.0
             if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * m2 + noise:
                 continue
-            gm, d1, d2 = _trig2(a, b, 0.5 * (x0 + x1))
+            if depth == 0:
+                d1, d2 = _trig2(a, b, 0.5 * (x0 + x1))[1:]
+            else:
+                d1, d2 = s_d1[n], s_d2[n]
             local = min(m2, abs(d2) + 0.5 * w * m3 + 1e-12 * m2)
             if change and abs(d1) > 0.5 * w * local:
                 if found == roots.shape[0]:
@@ -499,12 +510,25 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
             if depth == 2:
                 return -1
             sub = w / _SUBDIVIDE
+            d = depth + 1
+            if not made[d]:
+                for j in range(_SUBDIVIDE):
+                    tables[d, 0, j], tables[d, 1, j] = math.cos(sub * (j + 1)), \
+                        math.sin(sub * (j + 1))
+                    tables[d, 2, j], tables[d, 3, j] = math.cos(sub * (j + 0.5)), \
+                        math.sin(sub * (j + 0.5))
+                made[d] = True
+            cl, sl = math.cos(x0), math.sin(x0)
+            _trig_batch(a, b, cl, sl, tables[d, 0, :_SUBDIVIDE - 1],
+                        tables[d, 1, :_SUBDIVIDE - 1], work, inner, inner, inner, False)
+            _trig_batch(a, b, cl, sl, tables[d, 2], tables[d, 3], work, mid0, mid1, mid2, True)
             prev = g0
             for j in range(_SUBDIVIDE):
                 s_lo[n], s_hi[n], s_glo[n], s_depth[n] = x0 + sub * j, x0 + sub * (j + 1), \
-                    prev, depth + 1
-                prev = g1 if j == _SUBDIVIDE - 1 else _trig(a, b, s_hi[n])[0]
+                    prev, d
+                prev = g1 if j == _SUBDIVIDE - 1 else inner[j]
                 s_ghi[n] = prev
+                s_d1[n], s_d2[n] = mid1[j], mid2[j]
                 n += 1
     return found
 
