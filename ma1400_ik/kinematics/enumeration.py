@@ -269,26 +269,19 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     the axis search answers there, and a root or flat of g there would be discarded anyway.
     :return: False when a buffer would overflow.
     """
-    lo = np.empty(_CAP_INTERVALS)
-    hi = np.empty(_CAP_INTERVALS)
-    glo = np.empty(_CAP_INTERVALS)
-    ghi = np.empty(_CAP_INTERVALS)
-    nlo = np.empty(_CAP_INTERVALS)
-    nhi = np.empty(_CAP_INTERVALS)
-    nglo = np.empty(_CAP_INTERVALS)
-    nghi = np.empty(_CAP_INTERVALS)
-    br_lo = np.empty(_CAP_SPANS)
-    br_hi = np.empty(_CAP_SPANS)
-    br_glo = np.empty(_CAP_SPANS)
-    br_ghi = np.empty(_CAP_SPANS)
-    keep = np.empty(_CAP_INTERVALS, dtype=np.bool_)
-    unique = np.empty(_CAP_INTERVALS, dtype=np.bool_)
-    work = np.empty((4, _SUBDIVIDE))
-    inner = np.empty(_SUBDIVIDE - 1)
+    # One allocation per kind of buffer (rows are views): an allocation costs about as much
+    # as a hundred flops here.
+    buf = np.empty((12, _CAP_INTERVALS))
+    lo, hi, glo, ghi = buf[0], buf[1], buf[2], buf[3]          # this level's intervals
+    nlo, nhi, nglo, nghi = buf[4], buf[5], buf[6], buf[7]      # the next level's
     # g' and g'' at each interval's midpoint, filled when it is made by a subdivision.
-    mid1, mid2 = np.empty(_CAP_INTERVALS), np.empty(_CAP_INTERVALS)
-    nmid1, nmid2 = np.empty(_CAP_INTERVALS), np.empty(_CAP_INTERVALS)
-    mid0 = np.empty(_SUBDIVIDE)
+    mid1, mid2, nmid1, nmid2 = buf[8], buf[9], buf[10], buf[11]
+    spans = np.empty((7, _CAP_SPANS))
+    br_lo, br_hi, br_glo, br_ghi = spans[0], spans[1], spans[2], spans[3]
+    flags = np.empty((2, _CAP_INTERVALS), dtype=np.bool_)
+    keep, unique = flags[0], flags[1]
+    small = np.empty((6, _SUBDIVIDE))
+    work, inner, mid0 = small[:4], small[4, :_SUBDIVIDE - 1], small[5]
     # m3 bounds the third derivative of g, so |g''| <= |g''(mid)| + (w / 2) m3 over an
     # interval of width w: a local bound on |g''|, far below m2 away from g's sharpest bends.
     m3 = 0.0
@@ -411,12 +404,10 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
         mid1, nmid1 = nmid1, mid1
         mid2, nmid2 = nmid2, mid2
     # Safeguarded Newton in every bracket, together (as offset_wrist: they stop together).
-    x = np.empty(nb)
+    x, gx, g1 = spans[4], spans[5], spans[6]
     for i in range(nb):
         denom = br_ghi[i] - br_glo[i]
         x[i] = br_lo[i] - br_glo[i] * (br_hi[i] - br_lo[i]) / (denom if denom != 0.0 else 1.0)
-    gx = np.empty(nb)
-    g1 = np.empty(nb)
     for _ in range(4):
         settled = True
         for i in range(nb):
@@ -1863,23 +1854,22 @@ def solve_all(params, P, theta, branch):
         return 0
     if params[_I_SPHERICAL] != 0.0:
         return HANDOFF
-    axis_lo, axis_hi = np.empty(_CAP_SPANS), np.empty(_CAP_SPANS)
+    buf = np.empty((6, 2 * _CAP_SPANS))           # one allocation; the rows are views
+    axis_lo, axis_hi = buf[0, :_CAP_SPANS], buf[0, _CAP_SPANS:]
     n_axis = _axis_windows(params, P, _AXIS_NEAR, axis_lo, axis_hi) if _near_axis(params, P) \
         else 0
     if n_axis < 0:
         return HANDOFF
-    a, b = np.empty(_D + 1), np.empty(_D + 1)
+    a, b = buf[1, :_D + 1], buf[1, _D + 1:2 * _D + 2]
     clean, m2, noise = _spectrum(params, P, a, b)
     if not clean:
         return HANDOFF
-    roots = np.empty(_CAP_SPANS)
-    lo = np.empty(2 * _CAP_SPANS)
-    hi = np.empty(2 * _CAP_SPANS)
+    roots, unresolved = buf[2, :_CAP_SPANS], buf[2, _CAP_SPANS:]
+    lo, hi = buf[3], buf[4]
     counts = np.zeros(2, dtype=np.int64)
     if not _roots_of_g(params, P, a, b, m2, noise, n_axis > 0, roots, lo, hi, counts):
         return HANDOFF
     nf = counts[1]
-    unresolved = np.empty(_CAP_SPANS)
     if not _assign_and_polish(params, P, roots, counts[0], theta, branch, unresolved, counts):
         return HANDOFF
     n, nu = counts[0], counts[1]
@@ -1889,7 +1879,7 @@ def solve_all(params, P, theta, branch):
         lo[i], hi[i] = lo[i] - w, hi[i] + w
     if n_axis > 0:
         # Where C passes within _AXIS_SKIP of axis 1 the axis search covers the flats.
-        skip_lo, skip_hi = np.empty(_CAP_SPANS), np.empty(_CAP_SPANS)
+        skip_lo, skip_hi = buf[5, :_CAP_SPANS], buf[5, _CAP_SPANS:]
         n_skip = _axis_windows(params, P, ow._AXIS_SKIP, skip_lo, skip_hi)
         if n_skip < 0:
             return HANDOFF
@@ -1946,7 +1936,8 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
         their FK residuals (m, rad).
     :return: the number of solutions, or HANDOFF.
     """
-    P = np.empty(12)
+    small = np.empty(24)                          # one allocation; P, q and mid are views
+    P, q, mid = small[:12], small[12:18], small[18:]
     flange_floats(params, F, P)
     theta = np.empty((_CAP_RAW, 6))
     raw_branch = np.empty((_CAP_RAW, 2))
@@ -1954,10 +1945,8 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
     if n <= 0:
         return n
     tol = params[_I_TOL]
-    q = np.empty(6)
-    res = np.empty(n)
-    vpe = np.empty(n)
-    voe = np.empty(n)
+    per_row = np.empty((3, n))
+    res, vpe, voe = per_row[0], per_row[1], per_row[2]
     order = np.empty(n, dtype=np.int64)
     m = 0
     for i in range(n):
@@ -1982,7 +1971,6 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
             j -= 1
         order[j + 1] = k
     kept = 0
-    mid = np.empty(6)
     for a in range(m):
         ia = order[a]
         duplicate = False
@@ -2018,7 +2006,8 @@ def _windings(params, q, Q_out, n):
     :return: the new row count, or FULL when ``Q_out`` cannot hold them.
     """
     options = np.empty((6, 5))
-    counts = np.zeros(6, dtype=np.int64)
+    ints = np.zeros((2, 6), dtype=np.int64)       # one allocation: counts and digits
+    counts, digits = ints[0], ints[1]
     total = 1
     for j in range(6):
         lo, hi = params[_I_LO + j], params[_I_HI + j]
@@ -2032,7 +2021,6 @@ def _windings(params, q, Q_out, n):
         return n
     if n + total > Q_out.shape[0]:
         return FULL
-    digits = np.zeros(6, dtype=np.int64)
     for _ in range(total):
         for j in range(6):
             Q_out[n, j] = options[j, digits[j]]
@@ -2051,14 +2039,16 @@ def _windings(params, q, Q_out, n):
 def _order_by_distance(Q, start, stop, ref, wrapped):
     """Sort rows start..stop-1 of Q by their largest joint distance from ``ref`` (stable)."""
     m = stop - start
-    dist = np.empty(m)
+    if m < 2:
+        return
+    buf = np.empty(m + 6)                         # one allocation: the distances and a row
+    dist, row = buf[:m], buf[m:]
     for i in range(m):
         d = 0.0
         for j in range(6):
             x = Q[start + i, j] - ref[j]
             d = max(d, abs(_wrap(x) if wrapped else x))
         dist[i] = d
-    row = np.empty(6)
     for i in range(1, m):
         key = dist[i]
         for j in range(6):
