@@ -54,15 +54,17 @@ def transform_from_pose_msg(pose):
     rounding.
     """
     p, o = pose.position, pose.orientation
-    values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
-    if not all(math.isfinite(v) for v in values):
+    # Each field of a message is a property: read once.
+    px, py, pz, x, y, z, w = p.x, p.y, p.z, o.x, o.y, o.z, o.w
+    isfinite = math.isfinite
+    if not (isfinite(px) and isfinite(py) and isfinite(pz) and isfinite(x) and isfinite(y)
+            and isfinite(z) and isfinite(w)):
         return None, 'the target pose contains NaN or infinite values'
-    norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         return None, ('the target orientation is not a unit quaternion (norm %.9g, tolerance '
                       '%.0e)' % (norm, QUATERNION_NORM_TOLERANCE))
-    quat_xyzw = (o.x / norm, o.y / norm, o.z / norm, o.w / norm)
-    return pose_matrix((p.x, p.y, p.z), quat_xyzw), None
+    return pose_matrix((px, py, pz), (x / norm, y / norm, z / norm, w / norm)), None
 
 
 def q_from_joint_state(msg, joint_names):
