@@ -2161,8 +2161,9 @@ def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_r
     largest joint move (the first such row, as numpy's argmin).
 
     :param q_out: ndarray (6,), filled with the nearest (rad) when one is within limits.
-    :param info: ndarray (4,), filled with (rows within limits, position error (m),
-        orientation error (rad) of q_out, solutions enumerated).
+    :param info: ndarray (7,), filled with (rows within limits, position error (m),
+        orientation error (rad) of q_out, solutions enumerated, and q_out's shoulder and
+        elbow signs and the sign of its sin(theta5), as ``RobotModel.branch_of``).
     :return: the number of solutions with ``extra`` (before windings), or HANDOFF.
     """
     Q = np.empty((_CAP_RAW + 1, 6))
@@ -2195,4 +2196,8 @@ def nearest(params, F, T, ref, extra, has_extra, q_out, info, merge_tol, merge_r
     for j in range(6):
         q_out[j] = Qw[best, j]
     info[1], info[2] = fk_residual(params, q_out, T)
+    info[4], info[5] = arm_branch(params, params[_I_SIGN + 1] * q_out[1] + params[_I_SHIFT + 1],
+                                  params[_I_SIGN + 2] * q_out[2] + params[_I_SHIFT + 2])
+    info[6] = 1.0 if math.sin(params[_I_SIGN + 4] * q_out[4] + params[_I_SHIFT + 4]) >= 0.0 \
+        else -1.0
     return rows

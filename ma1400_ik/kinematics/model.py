@@ -456,8 +456,7 @@ class RobotModel:
         """
         theta = self.q_to_theta(q)
         s, e = self._arm_branch(theta.tolist())
-        return {'shoulder': 'front' if s > 0 else 'back', 'elbow': 'up' if e > 0 else 'down',
-                'wrist': 'noflip' if math.sin(theta[4]) >= 0.0 else 'flip'}
+        return _branch_names(s, e, math.sin(theta[4]))
 
     # ---------------------------------------------------------------------------- internals
 
@@ -647,7 +646,7 @@ class RobotModel:
         F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
         if math.hypot(F[0, 2], F[1, 2]) < 1e-12 and math.hypot(F[0, 3], F[1, 3]) < 1e-12:
             return None                      # a continuum: _nearest_continuum_member's
-        q, info = np.empty(6), np.empty(4)
+        q, info = np.empty(6), np.empty(7)
         extra = local.q if local is not None else q
         k = enumeration.nearest(self._kernel_params, F, T, _kernel_array(ref),
                                 _kernel_array(extra), local is not None, q, info,
@@ -662,7 +661,7 @@ class RobotModel:
                                     'is within the joint limits.' % k)
         return IKResult(True, q, 'success', 0, float(info[1]), float(info[2]),
                         'Solved by enumerating all %d solutions.' % int(info[3]),
-                        self.branch_of(q))
+                        _branch_names(info[4], info[5], info[6]))
 
     def _ik_path_kernel(self, Ts, prev, n, max_step, Q, ok):
         """
@@ -701,6 +700,13 @@ class RobotModel:
                 'no_continuous', 'The nearest solution moves a joint by %.4g rad, more than '
                 'max_step = %.4g rad.' % (step, max_step), result.iterations)
         return result
+
+
+def _branch_names(shoulder, elbow, wrist_sin):
+    """``RobotModel.branch_of``'s dict from the shoulder and elbow signs and sin(theta5)."""
+    return {'shoulder': 'front' if shoulder > 0 else 'back',
+            'elbow': 'up' if elbow > 0 else 'down',
+            'wrist': 'noflip' if wrist_sin >= 0.0 else 'flip'}
 
 
 def _geometry_of(dh):
