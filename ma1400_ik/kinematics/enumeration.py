@@ -1286,22 +1286,30 @@ _AXIS_ELBOWS = (1.0, -1.0, 1.0, -1.0)
 
 
 @_kernel
-def _axis_windows(params, P, near, lo_out, hi_out):
+def _axis_distances(params, P, d2):
+    """Fill d2 (1024,) with |C_xy|^2 (m^2), C's squared distance from axis 1, on ``_AXIS_T6``."""
+    a5 = params[_I_A5]
+    for i in range(_AXIS_T6.shape[0]):
+        cx = P[9] - a5 * (_AXIS_COS[i] * P[0] - _AXIS_SIN[i] * P[3])
+        cy = P[10] - a5 * (_AXIS_COS[i] * P[1] - _AXIS_SIN[i] * P[4])
+        d2[i] = cx * cx + cy * cy
+
+
+@_kernel
+def _axis_windows(d2, near, lo_out, hi_out):
     """
     Fill the theta6 intervals where C passes within ``near`` (m) of axis 1.
 
-    ``offset_wrist.axis_windows``. :return: their number, or HANDOFF if they do not fit.
+    ``offset_wrist.axis_windows``, from :func:`_axis_distances`' d2. :return: their number
+    (0: none), or HANDOFF if they do not fit.
     """
-    a5 = params[_I_A5]
     m = _AXIS_T6.shape[0]
-    close = np.empty(m, dtype=np.bool_)
+    near2 = near * near
     first = -1
     for i in range(m):
-        cx = P[9] - a5 * (_AXIS_COS[i] * P[0] - _AXIS_SIN[i] * P[3])
-        cy = P[10] - a5 * (_AXIS_COS[i] * P[1] - _AXIS_SIN[i] * P[4])
-        close[i] = math.hypot(cx, cy) < near
-        if not close[i] and first < 0:
+        if not d2[i] < near2:
             first = i
+            break
     step = _AXIS_T6[1] - _AXIS_T6[0]
     if first < 0:
         lo_out[0], hi_out[0] = -math.pi, math.pi
@@ -1309,7 +1317,7 @@ def _axis_windows(params, P, near, lo_out, hi_out):
     n = 0
     start = -1
     for k in range(m + 1):
-        inside = close[(k + first) % m] if k < m else False
+        inside = d2[(k + first) % m] < near2 if k < m else False
         if inside and start < 0:
             start = k
         elif not inside and start >= 0:
@@ -1823,20 +1831,13 @@ def _subtract_spans(lo, hi, n, holes_lo, holes_hi, m):
 # --------------------------------------------------------------------------------------------
 
 @_kernel
-def _near_axis(params, P):
-    """Tell whether C passes within ``_AXIS_NEAR`` of axis 1 (``offset_wrist.axis_windows``)."""
+def _may_near_axis(params, P):
+    """Tell whether C may pass within ``_AXIS_NEAR`` of axis 1 (False: provably not)."""
     a5 = params[_I_A5]
     # |C_xy(t6) - c0_xy| <= a5 sqrt(|u_xy|^2 + |v_xy|^2): no grid point can be near when
     # c0 is further than that from the axis.
     swing = a5 * math.sqrt(P[0] * P[0] + P[1] * P[1] + P[3] * P[3] + P[4] * P[4])
-    if math.hypot(P[9], P[10]) - swing > 1.001 * _AXIS_NEAR:
-        return False
-    for i in range(_AXIS_COS.shape[0]):
-        cx = P[9] - a5 * (_AXIS_COS[i] * P[0] - _AXIS_SIN[i] * P[3])
-        cy = P[10] - a5 * (_AXIS_COS[i] * P[1] - _AXIS_SIN[i] * P[4])
-        if math.hypot(cx, cy) < _AXIS_NEAR:
-            return True
-    return False
+    return math.hypot(P[9], P[10]) - swing <= 1.001 * _AXIS_NEAR
 
 
 @_kernel
@@ -1856,10 +1857,13 @@ def solve_all(params, P, theta, branch):
         return HANDOFF
     buf = np.empty((6, 2 * _CAP_SPANS))           # one allocation; the rows are views
     axis_lo, axis_hi = buf[0, :_CAP_SPANS], buf[0, _CAP_SPANS:]
-    n_axis = _axis_windows(params, P, _AXIS_NEAR, axis_lo, axis_hi) if _near_axis(params, P) \
-        else 0
-    if n_axis < 0:
-        return HANDOFF
+    n_axis = 0
+    if _may_near_axis(params, P):
+        d2 = np.empty(_AXIS_T6.shape[0])
+        _axis_distances(params, P, d2)
+        n_axis = _axis_windows(d2, _AXIS_NEAR, axis_lo, axis_hi)
+        if n_axis < 0:
+            return HANDOFF
     a, b = buf[1, :_D + 1], buf[1, _D + 1:2 * _D + 2]
     clean, m2, noise = _spectrum(params, P, a, b)
     if not clean:
@@ -1880,7 +1884,7 @@ def solve_all(params, P, theta, branch):
     if n_axis > 0:
         # Where C passes within _AXIS_SKIP of axis 1 the axis search covers the flats.
         skip_lo, skip_hi = buf[5, :_CAP_SPANS], buf[5, _CAP_SPANS:]
-        n_skip = _axis_windows(params, P, ow._AXIS_SKIP, skip_lo, skip_hi)
+        n_skip = _axis_windows(d2, ow._AXIS_SKIP, skip_lo, skip_hi)
         if n_skip < 0:
             return HANDOFF
         nf = _subtract_spans(lo, hi, nf, skip_lo, skip_hi, n_skip)
