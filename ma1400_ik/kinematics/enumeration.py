@@ -1480,12 +1480,13 @@ def _axis_grid(params, P, lo, hi, f):
                     continue
                 root_k = math.sqrt(max(1.0 - K * K, 0.0))
                 X = a2 * K + L
+                scale = -1.0 / P2
                 for e in range(2):
                     Y = a2 * (root_k if e == 0 else -root_k)
                     n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
                     c23n = n_cos * cb + n_sin * sb
                     s23n = n_sin * cb - n_cos * sb
-                    f[row + e, col] = -(c23n * z4z + s23n * sign * radial) / P2
+                    f[row + e, col] = (c23n * z4z + s23n * sign * radial) * scale
 
 
 @_kernel
