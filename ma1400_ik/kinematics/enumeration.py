@@ -835,48 +835,87 @@ def _illinois(params, P, lo, hi, flo, fhi, axis, u, v, w_lo, w_hi, scratch, iter
     return x
 
 
+# The one-variable searches that share bisection and dip refinement, by kind, with their
+# context ``ctx``: f_b over theta6 (ctx = shoulder, elbow), and f across a reach boundary
+# over the elbow angle, the theta6 search's or the axis search's (ctx = t_b, direction,
+# kappa, level, slope, shoulder or root, folded (1.0/0.0), window lo, hi).
+_F_B, _PSI, _AXIS_PSI = 0, 1, 2
+
+
 @_kernel
-def _bisect(params, P, lo, hi, sh, el):
-    """Bisect f_b in [lo, hi] to rounding: ``offset_wrist._bisect_scalar``."""
-    flo = branch_value(params, P, lo, sh, el)
-    while hi - lo > 4e-16 * max(1.0, abs(lo)):
-        mid = 0.5 * (lo + hi)
-        fm = branch_value(params, P, mid, sh, el)
+def _f_1d(params, P, x, kind, ctx, scratch):
+    """Evaluate the search ``kind`` at x (the axis search's NaN reads 0)."""
+    if kind == _F_B:
+        return branch_value(params, P, x, ctx[0], ctx[1])
+    folded = ctx[6] != 0.0
+    if kind == _PSI:
+        return _psi_f(params, P, x, ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], folded)
+    f = _axis_psi(params, P, x, ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], folded, ctx[7],
+                  ctx[8], False, scratch)[0]
+    return f if math.isfinite(f) else 0.0
+
+
+@_kernel
+def _bisect_1d(params, P, a, b, kind, ctx, scratch):
+    """Find a root of :func:`_f_1d` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
+    fa = _f_1d(params, P, a, kind, ctx, scratch)
+    while b - a > 4e-16 * max(1.0, abs(a)):
+        mid = 0.5 * (a + b)
+        fm = _f_1d(params, P, mid, kind, ctx, scratch)
         if fm == 0.0:
             return mid
-        if fm * flo > 0.0:
-            lo, flo = mid, fm
+        if fm * fa > 0.0:
+            a, fa = mid, fm
         else:
-            hi = mid
-    return 0.5 * (lo + hi)
+            b = mid
+    return 0.5 * (a + b)
+
+
+@_kernel
+def _dip_1d(params, P, a0, b0, kind, ctx, scratch, out):
+    """
+    Find the roots of :func:`_f_1d` at a dip of |f| in [a0, b0] (``offset_wrist._dip_roots``).
+
+    Golden-section search for the extremum: past zero, both crossings are bisected; touching
+    zero to rounding (``_TOUCH``), it is one double root. :return: their number (0, 1 or 2),
+    written to ``out``.
+    """
+    sign = 1.0 if _f_1d(params, P, 0.5 * (a0 + b0), kind, ctx, scratch) >= 0.0 else -1.0
+    a, b = a0, b0
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc = sign * _f_1d(params, P, c, kind, ctx, scratch)
+    fd = sign * _f_1d(params, P, d, kind, ctx, scratch)
+    while b - a > 1e-15 * max(1.0, abs(a)):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = sign * _f_1d(params, P, c, kind, ctx, scratch)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = sign * _f_1d(params, P, d, kind, ctx, scratch)
+    xm = 0.5 * (a + b)
+    fm = _f_1d(params, P, xm, kind, ctx, scratch)
+    if sign * fm < 0.0:
+        out[0] = _bisect_1d(params, P, a0, xm, kind, ctx, scratch)
+        out[1] = _bisect_1d(params, P, xm, b0, kind, ctx, scratch)
+        return 2
+    if abs(fm) <= _TOUCH:
+        out[0] = xm
+        return 1
+    return 0
 
 
 @_kernel
 def _refine_dip(params, P, lo, hi, sh, el, theta, branch, n):
     """Append the roots at a dip of |f_b| (``offset_wrist._refine_dip``); new count."""
-    sign = 1.0 if branch_value(params, P, 0.5 * (lo + hi), sh, el) >= 0.0 else -1.0
-    a, b = lo, hi
-    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-    fc = sign * branch_value(params, P, c, sh, el)
-    fd = sign * branch_value(params, P, d, sh, el)
-    while b - a > 1e-15 * max(1.0, abs(a)):
-        if fc < fd:
-            b, d, fd = d, c, fc
-            c = b - _GOLDEN * (b - a)
-            fc = sign * branch_value(params, P, c, sh, el)
-        else:
-            a, c, fc = c, d, fd
-            d = a + _GOLDEN * (b - a)
-            fd = sign * branch_value(params, P, d, sh, el)
-    xm = 0.5 * (a + b)
-    fm = branch_value(params, P, xm, sh, el)
-    if sign * fm < 0.0:
-        n = _add_row(params, P, _bisect(params, P, lo, xm, sh, el), sh, el, theta, branch, n)
+    buf = np.empty(10)                            # ctx, the two roots, scratch (unused)
+    buf[0], buf[1] = sh, el
+    k = _dip_1d(params, P, lo, hi, _F_B, buf[:2], buf[4:], buf[2:4])
+    for i in range(k):
+        n = _add_row(params, P, buf[2 + i], sh, el, theta, branch, n)
         if n < 0:
             return n
-        return _add_row(params, P, _bisect(params, P, xm, hi, sh, el), sh, el, theta, branch, n)
-    if abs(fm) <= _TOUCH:
-        return _add_row(params, P, xm, sh, el, theta, branch, n)
     return n
 
 
@@ -1016,83 +1055,6 @@ def _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded
 
 
 @_kernel
-def _psi_eval(params, P, psi, t_b, direction, kappa, level, slope, which, folded, axis, lo,
-              hi, scratch):
-    """
-    Evaluate f across a reach boundary at elbow angle psi.
-
-    The theta6 search's f (``which`` is the shoulder) or, with ``axis``, the axis search's
-    (``which`` is the root; NaN reads 0).
-    """
-    if axis:
-        f = _axis_psi(params, P, psi, t_b, direction, kappa, level, slope, which, folded, lo,
-                      hi, False, scratch)[0]
-        return f if math.isfinite(f) else 0.0
-    return _psi_f(params, P, psi, t_b, direction, kappa, level, slope, which, folded)
-
-
-@_kernel
-def _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope, which, folded, axis, lo,
-                hi, scratch):
-    """Find a root of :func:`_psi_eval` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
-    fa = _psi_eval(params, P, a, t_b, direction, kappa, level, slope, which, folded, axis, lo,
-                   hi, scratch)
-    while b - a > 4e-16 * max(1.0, abs(a)):
-        mid = 0.5 * (a + b)
-        fm = _psi_eval(params, P, mid, t_b, direction, kappa, level, slope, which, folded, axis,
-                       lo, hi, scratch)
-        if fm == 0.0:
-            return mid
-        if fm * fa > 0.0:
-            a, fa = mid, fm
-        else:
-            b = mid
-    return 0.5 * (a + b)
-
-
-@_kernel
-def _psi_dip(params, P, a0, b0, t_b, direction, kappa, level, slope, which, folded, axis, lo,
-             hi, scratch, out):
-    """
-    Find the roots of :func:`_psi_eval` at a dip of |f| in [a0, b0] (``offset_wrist._dip_roots``).
-
-    :return: their number (0, 1 or 2), written to ``out``.
-    """
-    sign = 1.0 if _psi_eval(params, P, 0.5 * (a0 + b0), t_b, direction, kappa, level, slope,
-                            which, folded, axis, lo, hi, scratch) >= 0.0 else -1.0
-    a, b = a0, b0
-    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-    fc = sign * _psi_eval(params, P, c, t_b, direction, kappa, level, slope, which, folded,
-                          axis, lo, hi, scratch)
-    fd = sign * _psi_eval(params, P, d, t_b, direction, kappa, level, slope, which, folded,
-                          axis, lo, hi, scratch)
-    while b - a > 1e-15 * max(1.0, abs(a)):
-        if fc < fd:
-            b, d, fd = d, c, fc
-            c = b - _GOLDEN * (b - a)
-            fc = sign * _psi_eval(params, P, c, t_b, direction, kappa, level, slope, which,
-                                  folded, axis, lo, hi, scratch)
-        else:
-            a, c, fc = c, d, fd
-            d = a + _GOLDEN * (b - a)
-            fd = sign * _psi_eval(params, P, d, t_b, direction, kappa, level, slope, which,
-                                  folded, axis, lo, hi, scratch)
-    xm = 0.5 * (a + b)
-    fm = _psi_eval(params, P, xm, t_b, direction, kappa, level, slope, which, folded, axis, lo,
-                   hi, scratch)
-    if sign * fm < 0.0:
-        out[0] = _psi_bisect(params, P, a0, xm, t_b, direction, kappa, level, slope, which,
-                             folded, axis, lo, hi, scratch)
-        out[1] = _psi_bisect(params, P, xm, b0, t_b, direction, kappa, level, slope, which,
-                             folded, axis, lo, hi, scratch)
-        return 2
-    if abs(fm) <= _TOUCH:
-        out[0] = xm
-        return 1
-    return 0
-
-
-@_kernel
 def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, which, folded,
                axis, lo, hi, scratch, roots):
     """
@@ -1104,13 +1066,16 @@ def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, whic
     m = fs.shape[0]
     step = 2.0 * psi_max / (m - 1)
     nr = 0
-    two = np.empty(2)
+    buf = np.empty(11)                            # ctx, then the two roots of a dip
+    ctx, two = buf[:9], buf[9:]
+    ctx[0], ctx[1], ctx[2], ctx[3], ctx[4] = t_b, direction, kappa, level, slope
+    ctx[5], ctx[6], ctx[7], ctx[8] = which, 1.0 if folded else 0.0, lo, hi
+    kind = _AXIS_PSI if axis else _PSI
     for i in range(m - 1):
         a = -psi_max + i * step if i > 0 else -psi_max
         b = -psi_max + (i + 1) * step if i < m - 2 else psi_max
         if math.isfinite(fs[i]) and math.isfinite(fs[i + 1]) and fs[i] * fs[i + 1] <= 0.0:
-            roots[nr] = _psi_bisect(params, P, a, b, t_b, direction, kappa, level, slope,
-                                    which, folded, axis, lo, hi, scratch)
+            roots[nr] = _bisect_1d(params, P, a, b, kind, ctx, scratch)
             nr += 1
     for i in range(1, m - 1):
         left, mid, right = fs[i - 1], fs[i], fs[i + 1]
@@ -1119,8 +1084,7 @@ def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, whic
             continue
         a = -psi_max + (i - 1) * step if i > 1 else -psi_max
         b = -psi_max + (i + 1) * step if i < m - 2 else psi_max
-        k = _psi_dip(params, P, a, b, t_b, direction, kappa, level, slope, which, folded, axis,
-                     lo, hi, scratch, two)
+        k = _dip_1d(params, P, a, b, kind, ctx, scratch, two)
         for j in range(k):
             if nr < roots.shape[0]:
                 roots[nr] = two[j]
@@ -1511,27 +1475,34 @@ def _axis_reach(params, P, theta1, root, lo, hi):
 
 
 @_kernel
-def _axis_reach_near(params, P, theta1, root):
+def _axis_plane_root(params, P, theta1, root):
     """
-    Return :func:`_axis_reach`'s K (or NaN) without the window test.
+    Return cos, sin of theta1 and of the closed-form theta6 of root ``root`` in its plane.
 
     theta6's cosine and sine come from the plane condition's ratio and phase (as in
-    ``_axis_grid``), not from theta6.
+    ``_axis_grid``), not from theta6; they are NaN where the plane misses C's circle.
     """
     c1, s1 = math.cos(theta1), math.sin(theta1)
     A = c1 * P[1] - s1 * P[0]
     B = c1 * P[4] - s1 * P[3]
     D = c1 * P[10] - s1 * P[9]
-    a5 = params[_I_A5]
     h = math.hypot(A, B)
-    if not a5 * h > 0.0:
-        return math.nan
-    ratio = D / (a5 * h)
+    if not params[_I_A5] * h > 0.0:
+        return c1, s1, math.nan, math.nan
+    ratio = D / (params[_I_A5] * h)
     if not abs(ratio) <= 1.0:
-        return math.nan
+        return c1, s1, math.nan, math.nan
     sin_alpha = math.sqrt(1.0 - ratio * ratio)
-    ct = (ratio * A + root * sin_alpha * B) / h
-    st = (root * sin_alpha * A - ratio * B) / h
+    return c1, s1, (ratio * A + root * sin_alpha * B) / h, (root * sin_alpha * A - ratio * B) / h
+
+
+@_kernel
+def _axis_reach_near(params, P, theta1, root):
+    """Return :func:`_axis_reach`'s K (or NaN) without the window test."""
+    c1, s1, ct, st = _axis_plane_root(params, P, theta1, root)
+    if not math.isfinite(ct):
+        return math.nan
+    a5 = params[_I_A5]
     Cx = P[9] - a5 * (ct * P[0] - st * P[3])
     Cy = P[10] - a5 * (ct * P[1] - st * P[4])
     Cz = P[11] - a5 * (ct * P[2] - st * P[5])
@@ -1549,20 +1520,10 @@ def _axis_phi_pair(params, P, theta1, root, lo, hi, phi):
     share K and differ in the sign of its sine. theta6's cosine and sine come from the plane
     condition (as in :func:`_axis_grid`, window test included).
     """
-    c1, s1 = math.cos(theta1), math.sin(theta1)
-    A = c1 * P[1] - s1 * P[0]
-    B = c1 * P[4] - s1 * P[3]
-    D = c1 * P[10] - s1 * P[9]
+    c1, s1, ct, st = _axis_plane_root(params, P, theta1, root)
+    if not math.isfinite(ct):
+        return math.nan, math.nan
     a5 = params[_I_A5]
-    h = math.hypot(A, B)
-    if not a5 * h > 0.0:
-        return math.nan, math.nan
-    ratio = D / (a5 * h)
-    if not abs(ratio) <= 1.0:
-        return math.nan, math.nan
-    sin_alpha = math.sqrt(1.0 - ratio * ratio)
-    ct = (ratio * A + root * sin_alpha * B) / h
-    st = (root * sin_alpha * A - ratio * B) / h
     half = 0.5 * (hi - lo)
     centre = 0.5 * (lo + hi)
     if half < math.pi and ct * math.cos(centre) + st * math.sin(centre) < math.cos(half):
