@@ -103,9 +103,19 @@ def q_from_joint_state(msg, joint_names):
 def joint_state_msg(q, joint_names, stamp=None):
     """Joint values (6,) rad -> ``sensor_msgs/JointState`` with names and positions."""
     msg = JointState()
+    msg.name = list(joint_names)
+    return set_joint_state(msg, q, stamp)
+
+
+def set_joint_state(msg, q, stamp=None):
+    """
+    Write joint values (6,) rad and the stamp into ``msg`` (a JointState); return it.
+
+    The node's stream reuses one message this way: building a JointState costs more than
+    the solve.
+    """
     if stamp is not None:
         msg.header.stamp = stamp
-    msg.name = list(joint_names)
     # An array('d') is taken as it is; a list would be type-checked element by element.
     msg.position = array.array('d', q.tolist() if hasattr(q, 'tolist') else q)
     return msg

@@ -37,7 +37,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from .conversions import internal_error, joint_state_msg, q_from_joint_state, quote
-from .conversions import transform_from_pose_msg
+from .conversions import set_joint_state, transform_from_pose_msg
 from .diagnostics import SolveWindow
 from .kinematics import kernels, RobotModel
 from .kinematics.parameters import DEFAULTS, PARAMETERS, validate_parameters
@@ -93,6 +93,7 @@ class IKNode(Node):
 
         qos = QoSProfile(depth=self._params['qos_depth'], reliability=ReliabilityPolicy.RELIABLE)
         self._solution_pub = self.create_publisher(JointState, '~/joint_solution', qos)
+        self._solution_msg = JointState(name=self._names)     # reused: publish() copies it
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(PoseStamped, '~/target_pose', self._on_target, qos)
         # Robot feedback: best effort, newest only. MotoROS2 publishes joint_states with the
@@ -201,7 +202,7 @@ class IKNode(Node):
         try:
             code, message, result, _ = self._solve(msg, self._node_seed())
             if code == SolveIK.Response.SUCCESS:
-                solution = joint_state_msg(result.q, self._names, msg.header.stamp)
+                solution = set_joint_state(self._solution_msg, result.q, msg.header.stamp)
         except Exception as e:          # the node must outlive any message
             code, message, result = SolveIK.Response.INTERNAL_ERROR, internal_error(e), None
         try:

@@ -285,3 +285,33 @@ def test_exact_stretch_with_theta5_zero_or_pi(monkeypatch, name, q, compiled):
     assert S.shape[0] == R.shape[0] == 2
     assert wrapped_gap(S, R) < 1e-6
     assert np.abs((S - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1).min() < 1e-6
+
+
+@pytest.mark.parametrize('scale', [1.0, 1e-9])
+def test_taylor_bounds_hold_on_dense_samples(scale):
+    # g and g' over [t - h, t + h], sampled densely, never dip below the Taylor model's lower
+    # bounds: random degree-10 spectra, some with g flat near t (a near-double root or a
+    # near-flat stretch: the spectrum's low-order Taylor terms at t cancelled).
+    rng = np.random.default_rng(11)
+    k = np.arange(enumeration._D + 1)
+    M = np.empty(enumeration._TAYLOR + 1)
+    proven = 0
+    for trial in range(400):
+        a = rng.normal(size=k.size) * scale / (1.0 + k) ** rng.uniform(0.0, 3.0)
+        b = rng.normal(size=k.size) * scale / (1.0 + k) ** rng.uniform(0.0, 3.0)
+        t = rng.uniform(-np.pi, np.pi)
+        h = 10.0 ** rng.uniform(-5.0, -1.5)
+        if trial % 2:
+            # Make g(t) and g'(t) nearly vanish: shift a[0] and a[1] sin-cos parts.
+            g, g1 = enumeration._trig(a, b, t)
+            a[0] -= g - rng.normal() * 1e-9 * scale * h * h
+            g, g1 = enumeration._trig(a, b, t)
+            a[0] -= g
+        enumeration._derivative_bounds(a, b, M)
+        g_low, slope_low = enumeration._taylor_bounds(a, b, M, t, h)
+        x = t + np.linspace(-h, h, 2001)
+        G = np.array([enumeration._trig(a, b, v) for v in x])
+        assert np.abs(G[:, 0]).min() >= g_low - 1e-15 * M[0], (trial, g_low)
+        assert np.abs(G[:, 1]).min() >= slope_low - 1e-15 * M[1], (trial, slope_low)
+        proven += (g_low > 0.0) + (slope_low > 0.0)
+    assert proven > 100           # the bounds are not vacuous

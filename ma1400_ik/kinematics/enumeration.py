@@ -35,9 +35,10 @@ from . import offset_wrist as ow
 from .branch import _F_TOL, _NEWTON_H
 from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
                       _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
-                      _I_WARM_RADIUS, _kernel, _warm_solve, arm_branch, branch_angles,
-                      branch_value, CERTIFIED, fk_residual, flange_floats, is_rigid, NO_RESULT,
-                      TWO_PI, VERIFIED, warm_branch)
+                      _I_WARM_RADIUS, _kernel, _warm_solve, all_finite, arm_branch,
+                      branch_angles, branch_value, CERTIFIED, fk_residual, flange_floats,
+                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, TWO_PI, VERIFIED,
+                      warm_branch)
 from .warm import CERT_SLACK
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
@@ -135,6 +136,63 @@ def _trig2(a, b, t):
         g1 += k * (b[k] * ck - a[k] * sk)
         g2 -= k * k * (a[k] * ck + b[k] * sk)
     return g, g1, g2
+
+
+#: Order of the Taylor model of g in :func:`_taylor_bounds` (exact derivatives below it).
+_TAYLOR = 8                 # written out there term by term
+
+
+@_kernel
+def _derivative_bounds(a, b, M):
+    """Fill ``M`` (_TAYLOR + 1,): M[j] = sum_k k^j (|a_k| + |b_k|) bounds |g^(j)| everywhere."""
+    for j in range(_TAYLOR + 1):
+        M[j] = 0.0
+    for k in range(_D + 1):
+        c, p = abs(a[k]) + abs(b[k]), 1.0
+        for j in range(_TAYLOR + 1):
+            M[j] += p * c
+            p *= k
+
+
+@_kernel
+def _taylor_bounds(a, b, M, t, h):
+    """
+    Bound g and g' from below over [t - h, t + h] by g's Taylor model at t (rigorous).
+
+    g^(j)(t) exactly for j < _TAYLOR, each with a rounding slack of 1e-13 M[j], and the
+    remainder from M[_TAYLOR] (:func:`_derivative_bounds`). Where g is flat compared with
+    its spectrum (near-double roots, near-flat g), this is far sharper than the bounds from
+    M[2], M[3] alone, and it decides intervals those would subdivide.
+
+    :return: (lower bound of |g|, lower bound of |g'|); negative where none is proven.
+    """
+    c1, s1 = math.cos(t), math.sin(t)
+    ck, sk = 1.0, 0.0
+    # g^(j)(t), j = 0..7: harmonic k contributes k^j times u, v, -u, -v (j mod 4).
+    d0, d1, d2, d3, d4, d5, d6, d7 = a[0], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for k in range(1, _D + 1):
+        ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        u, v = a[k] * ck + b[k] * sk, b[k] * ck - a[k] * sk
+        k2 = k * k
+        k4 = k2 * k2
+        d0 += u
+        d1 += k * v
+        d2 -= k2 * u
+        d3 -= k2 * k * v
+        d4 += k4 * u
+        d5 += k4 * k * v
+        d6 -= k4 * k2 * u
+        d7 -= k4 * k2 * k * v
+    # Sum over j of (|g^(j)| + slack) h^j / j! for g (j >= 1), h^(j-1) / (j-1)! for g' (j >= 2).
+    h2, h3, h4 = h * h / 2.0, h * h * h / 6.0, h ** 4 / 24.0
+    h5, h6, h7, h8 = h ** 5 / 120.0, h ** 6 / 720.0, h ** 7 / 5040.0, h ** 8 / 40320.0
+    e = 1e-13
+    t1, t2, t3 = abs(d1) + e * M[1], abs(d2) + e * M[2], abs(d3) + e * M[3]
+    t4, t5, t6, t7 = abs(d4) + e * M[4], abs(d5) + e * M[5], abs(d6) + e * M[6], \
+        abs(d7) + e * M[7]
+    spread0 = t1 * h + t2 * h2 + t3 * h3 + t4 * h4 + t5 * h5 + t6 * h6 + t7 * h7 + M[8] * h8
+    spread1 = t2 * h + t3 * h2 + t4 * h3 + t5 * h4 + t6 * h5 + t7 * h6 + M[8] * h7
+    return abs(d0) - e * M[0] - spread0, abs(d1) - e * M[1] - spread1
 
 
 @_kernel
@@ -436,13 +494,15 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
     Isolate and close the real roots of g in [lo, hi] by the rigorous tests of _roots_of_g.
 
     Intervals of the grid's width, each proven free of roots, or holding exactly one simple
-    root (closed by bisection into ``roots``), or subdivided 16-fold, twice at most.
+    root (closed by bisection into ``roots``), or subdivided 16-fold, twice at most. The
+    proofs use endpoint values with bounds on g'' and, where those fail, g's Taylor model
+    (:func:`_taylor_bounds`).
     :return: the number of roots, or -1 when some interval stays undecided (a flat stretch,
         a double root or a close pair) or ``roots`` is full.
     """
-    m3 = 0.0
-    for k in range(_D + 1):
-        m3 += k * k * k * (abs(a[k]) + abs(b[k]))
+    M = np.empty(_TAYLOR + 1)
+    _derivative_bounds(a, b, M)
+    m3 = M[3]
     cap = 3 * _SUBDIVIDE + 1
     s_lo, s_hi, s_glo, s_ghi = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
     s_d1, s_d2 = np.empty(cap), np.empty(cap)      # g', g'' at the midpoint (depth > 0)
@@ -478,7 +538,17 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
             else:
                 d1, d2 = s_d1[n], s_d2[n]
             local = min(m2, abs(d2) + 0.5 * w * m3 + 1e-12 * m2)
-            if change and abs(d1) > 0.5 * w * local:
+            monotone = change and abs(d1) > 0.5 * w * local
+            if not monotone:
+                if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * local + noise:
+                    continue
+                # The Taylor model at the midpoint: it settles most of what is left
+                # without subdividing (near-flat g, close pairs).
+                g_low, slope_low = _taylor_bounds(a, b, M, 0.5 * (x0 + x1), 0.5 * w)
+                if not change and (g_low > noise or slope_low > 0.0):
+                    continue
+                monotone = change and slope_low > 0.0
+            if monotone:
                 if found == roots.shape[0]:
                     return -1
                 # g is monotone here: safeguarded Newton to g's noise (as _roots_of_g).
@@ -495,8 +565,6 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
                     x = nx if x0 < nx < x1 else 0.5 * (x0 + x1)
                 roots[found] = x
                 found += 1
-                continue
-            if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * local + noise:
                 continue
             if depth == 2:
                 return -1
@@ -522,6 +590,30 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
                 s_d1[n], s_d2[n] = mid1[j], mid2[j]
                 n += 1
     return found
+
+
+@_kernel
+def warm_checked(params, F, T, seed, q, out):
+    """
+    ``RobotModel.ik``'s warm path in one call: its input checks, then :func:`warm_nearest`.
+
+    :param out: float64 (5,): ``warm_nearest``'s four values, then the answer's step from the
+        seed (rad, the largest single-joint move).
+    :return: ``kernels.INVALID_POSE`` (``T`` is not rigid: the caller asks
+        ``transforms.rigid_problem`` why), ``INVALID_SEED`` (not finite), or the code of
+        ``warm_nearest``.
+    """
+    if not is_rigid(T):
+        return INVALID_POSE
+    if not all_finite(seed):
+        return INVALID_SEED
+    code = warm_nearest(params, F, T, seed, q, out)
+    if code != NO_RESULT:
+        step = 0.0
+        for j in range(6):
+            step = max(step, abs(q[j] - seed[j]))
+        out[4] = step
+    return code
 
 
 @_kernel

@@ -106,8 +106,9 @@ _I_WARM_RADIUS, _I_CERT_SLACK, _I_SAMPLE_EXTRA, _I_LINEAR_TOL = 96, 97, 98, 99
 _I_FRACTIONS = 100                                           # 4
 N_PARAMS = 104
 
-# Codes of warm_solve.
+# Codes of warm_solve; the two negative ones are enumeration.warm_checked's input checks.
 NO_RESULT, VERIFIED, CERTIFIED = 0, 1, 2
+INVALID_POSE, INVALID_SEED = -1, -2
 
 
 def pack_model(model, warm_radius, cert_slack, sample_extra, linear_tol, fractions):

@@ -295,6 +295,14 @@ class RobotModel:
         _check_max_step(max_step)
         if method not in ('robust', 'paper'):
             raise ValueError("method must be 'robust' or 'paper', got %r" % (method,))
+        if kernels.ENABLED and seed_q is not None and method == 'robust':
+            # The streaming case in one compiled call: the checks below, the warm solve and
+            # its certificate. A pose or seed it refuses falls through to the checks' reasons.
+            code, local, step = self._ik_local_kernel(T, seed_q)
+            if code == kernels.CERTIFIED:
+                return self._check_step(local, seed_q, max_step, step)
+            if code >= kernels.NO_RESULT:
+                return self._ik_enumerated(T, seed_q, local, max_step)
         problem = None if kernels.ENABLED and kernels.is_rigid(T) else rigid_problem(T)
         if problem is not None:
             return IKResult.failure('invalid_pose', 'Invalid target pose: %s.' % problem)
@@ -303,18 +311,27 @@ class RobotModel:
                                     % seed_q.tolist())
         if method == 'paper':
             return paper.ik(self, T, seed_q)
-        ref = self.home if seed_q is None else seed_q
         local = None
         if seed_q is not None:
             local, certified = self._ik_local(T, seed_q)
             if certified:
                 return self._check_step(local, seed_q, max_step)
+        return self._ik_enumerated(T, seed_q, local, max_step)
+
+    def _ik_enumerated(self, T, seed_q, local, max_step):
+        """
+        Finish :meth:`ik` where the warm answer (``local``, or None) is not certified nearest.
+
+        The nearest of every solution within the limits, ``local`` among them; the member
+        nearest the seed where the solutions form a continuum.
+        """
+        ref = self.home if seed_q is None else seed_q
         if kernels.ENABLED:
             result = self._ik_enumerated_kernel(T, ref, local)
             if result is not None and not result.success:
                 return result
             if result is not None:
-                return self._check_step(result, ref if seed_q is not None else None, max_step)
+                return self._check_step(result, seed_q, max_step)
         Q, branches, pos_err, ori_err = self._verified_solutions(T)
         enumerated = Q.shape[0]
         if local is not None:
@@ -338,7 +355,7 @@ class RobotModel:
         pe, oe = pose_errors(T_best, T)
         result = IKResult(True, best, 'success', 0, float(pe), float(oe), message,
                           self.branch_of(best))
-        return self._check_step(result, ref if seed_q is not None else None, max_step)
+        return self._check_step(result, seed_q, max_step)
 
     def ik_path(self, Ts, seed, max_step=None):
         """
@@ -581,7 +598,8 @@ class RobotModel:
             solution elsewhere; an uncertified result is still FK-verified.
         """
         if kernels.ENABLED:
-            return self._ik_local_kernel(T, seed_q)
+            code, local, _ = self._ik_local_kernel(T, seed_q)
+            return local, code == kernels.CERTIFIED
         g = self.geometry
         if g.spherical:
             return None, False
@@ -623,17 +641,22 @@ class RobotModel:
     # ------------------------------------------------------------- the compiled warm path
 
     def _ik_local_kernel(self, T, seed_q):
-        """:meth:`_ik_local` by ``kernels.warm_solve``: the same answers, compiled."""
-        q, out = np.empty(6), np.empty(4)
+        """
+        Run :meth:`_ik_local` by ``enumeration.warm_checked``: the same answers, compiled.
+
+        :return: (code, result or None, step): a ``kernels`` code (``INVALID_POSE`` and
+            ``INVALID_SEED`` before any solve), the verified warm answer, and its largest
+            joint move from the seed (rad).
+        """
+        q, out = np.empty(6), np.empty(5)
         T = np.ascontiguousarray(T)
         F = T if self._plain else self._flange_pose(T)
-        code = enumeration.warm_nearest(self._kernel_params, F, T, seed_q, q, out)
-        if code == kernels.NO_RESULT:
-            return None, False
-        iterations, pe, oe, _ = out.tolist()
-        return (IKResult(True, q, 'success', int(iterations), pe, oe,
-                         'Solved by a warm start from the seed.', None),
-                code == kernels.CERTIFIED)
+        code = enumeration.warm_checked(self._kernel_params, F, T, seed_q, q, out)
+        if code <= kernels.NO_RESULT:
+            return code, None, None
+        iterations, pe, oe, _, step = out.tolist()
+        return (code, IKResult(True, q, 'success', int(iterations), pe, oe,
+                               'Solved by a warm start from the seed.', None), step)
 
     def _ik_enumerated_kernel(self, T, ref, local):
         """
@@ -691,10 +714,12 @@ class RobotModel:
         pe, oe = pose_errors(self.fk(q), T)
         return float(pe), float(oe)
 
-    def _check_step(self, result, seed_q, max_step):
+    def _check_step(self, result, seed_q, max_step, step=None):
+        """Refuse ``result`` as 'no_continuous' where it moves a joint more than ``max_step``."""
         if max_step is None or seed_q is None:
             return result
-        step = max(abs(a - b) for a, b in zip(result.q.tolist(), seed_q.tolist()))
+        if step is None:
+            step = max(abs(a - b) for a, b in zip(result.q.tolist(), seed_q.tolist()))
         if step > max_step:
             return IKResult.failure(
                 'no_continuous', 'The nearest solution moves a joint by %.4g rad, more than '
