@@ -77,7 +77,10 @@ def q_from_joint_state(msg, joint_names):
     ignored). Without names, exactly six positions are taken in ``joint_names`` order.
     """
     names, positions = list(msg.name), list(msg.position)
-    if not names:
+    if names == joint_names and len(positions) == 6:
+        # The usual case (names as configured, in order): no reordering to do.
+        q = np.array(positions, dtype=float)
+    elif not names:
         if len(positions) != 6:
             return None, ('a joint state without names must have 6 positions, got %d'
                           % len(positions))

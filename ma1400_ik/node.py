@@ -257,7 +257,9 @@ class IKNode(Node):
         if result is not None:
             response.iterations = int(result.iterations)
             if result.success:
-                response.solution = joint_state_msg(result.q, self._names, stamp)
+                # Filled in place: the response's own JointState (building one costs more).
+                response.solution.name = self._names
+                set_joint_state(response.solution, result.q, stamp)
                 response.position_error = result.position_error
                 response.orientation_error = result.orientation_error
         if request.all_solutions and T is not None:
