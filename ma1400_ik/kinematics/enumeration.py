@@ -342,9 +342,9 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     work, inner, mid0 = small[:4], small[4, :_SUBDIVIDE - 1], small[5]
     # m3 bounds the third derivative of g, so |g''| <= |g''(mid)| + (w / 2) m3 over an
     # interval of width w: a local bound on |g''|, far below m2 away from g's sharpest bends.
-    m3 = 0.0
-    for k in range(_D + 1):
-        m3 += k * k * k * (abs(a[k]) + abs(b[k]))
+    M = np.empty(_TAYLOR + 1)
+    _derivative_bounds(a, b, M)
+    m3 = M[3]
     # g on the grid a quarter turn at a time: at t + m pi / 2 each harmonic k is its value
     # at t turned by k m quarter turns, so per harmonic class k mod 4 two sums at t give g
     # at all four points (half the products of summing each point).
@@ -404,6 +404,14 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
                         maybe = False
                 if maybe and near_axis and not unique[i] and _on_axis(params, P, lo[i], hi[i]):
                     maybe = False
+                if maybe and not unique[i]:
+                    # The Taylor model at the midpoint, sharper where g is flat.
+                    g_low, slope_low = _taylor_bounds(a, b, M, 0.5 * (lo[i] + hi[i]),
+                                                      0.5 * width)
+                    if change:
+                        unique[i] = slope_low > 0.0
+                    elif g_low > noise or slope_low > 0.0:
+                        maybe = False
                 keep[i] = maybe
                 if maybe:
                     m += 1
