@@ -632,8 +632,9 @@ def warm_nearest(params, F, T, seed, q, out):
     Then :func:`window_nearest` looks for the nearest solution among the roots of g within
     the warm answer's step of the seed's theta6. Where that does not settle it, the local
     solve runs on the seed's three other branches too (a seed near full stretch, a fold or
-    the shoulder's dead line may sit across from its solution) and the window is searched
-    again, within the best step found (or ``WARM_RADIUS``).
+    the shoulder's dead line may sit across from its solution), and the window is searched
+    again within the best step found (or ``WARM_RADIUS``): after each branch that brings the
+    step within ``WARM_RADIUS``, so that the branches left need no solve once it answers.
 
     :return: ``kernels.NO_RESULT``, ``VERIFIED`` or ``CERTIFIED``, as ``warm_solve``; q and
         out filled as it fills them (iterations 0 for an answer of the window).
@@ -662,6 +663,11 @@ def warm_nearest(params, F, T, seed, q, out):
                 out[j] = out2[j]
             code = c2
             improved = True
+            if k < 3 and code == VERIFIED and best <= params[_I_WARM_RADIUS]:
+                # The window within this step settles it now, usually: the branches left
+                # need no solve then (the elbow's other side comes first, k = 1).
+                if _window_answer(params, P, T, seed, best, q, out, q2):
+                    return CERTIFIED
     if code == CERTIFIED or not improved and code == VERIFIED:
         return code
     if _window_answer(params, P, T, seed, min(best, params[_I_WARM_RADIUS]), q, out, q2):
