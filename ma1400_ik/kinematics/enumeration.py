@@ -71,6 +71,10 @@ _AXIS_COS, _AXIS_SIN = ow._AXIS_COS, ow._AXIS_SIN
 _AXIS_NEAR = ow._AXIS_NEAR
 _SELECT_TOL, _POLISH_ABOVE = ow._SELECT_TOL, ow._POLISH_ABOVE
 _GOLDEN, _TOUCH, _DIP_DEPTH = ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
+#: The psi grid of a reach boundary is first sampled at every _PSI_STRIDE-th point (and at
+#: psi = 0); where those samples stay further from zero than _PSI_MARGIN times their largest
+#: step (plus _DIP_DEPTH), with no sign change, the rest of the grid is not evaluated.
+_PSI_STRIDE, _PSI_MARGIN = 4, 4.0
 _SCAN_STEP = ow._SCAN_STEP
 _REACH = 1.0 + 1e-12           # |K| up to this is within reach (as offset_wrist)
 _CAP_INTERVALS = 4096          # undecided intervals of one subdivision level
@@ -1161,6 +1165,37 @@ def _psi_f(params, P, psi, t_b, direction, kappa, level, slope, shoulder, folded
 
 
 @_kernel
+def _psi_coarse(j, m):
+    """Tell whether point j of the symmetric psi grid of m points is a screening sample."""
+    return j % _PSI_STRIDE == 0 or j == m // 2
+
+
+@_kernel
+def _psi_screened(fs, m):
+    """
+    Tell whether the screening samples of ``fs`` leave the boundary without roots.
+
+    They must all be finite, of one sign, and further from zero than ``_PSI_MARGIN`` times
+    the largest step between neighbours plus ``_DIP_DEPTH``: no sign change and no dip
+    that the full grid (whose points these are) would refine can then lie between them.
+    """
+    least, jump, prev = math.inf, 0.0, math.nan
+    for j in range(m):
+        if not _psi_coarse(j, m):
+            continue
+        v = fs[j]
+        if not math.isfinite(v):
+            return False
+        if math.isfinite(prev):
+            if v * prev <= 0.0:
+                return False
+            jump = max(jump, abs(v - prev))
+        least = min(least, abs(v))
+        prev = v
+    return least > _PSI_MARGIN * jump + _DIP_DEPTH
+
+
+@_kernel
 def _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, which, folded,
                axis, lo, hi, scratch, roots):
     """
@@ -1231,12 +1266,18 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     step = 2.0 * psi_max / (m - 1)
     # The grid is symmetric (psi_i = -psi_(m-1-i)), and theta6 is even in psi: both halves
     # come from one placement of theta6 each.
+    # Screening samples first (_psi_screened); the rest only where they do not settle it.
     fs = np.empty(m)
-    for i in range(m // 2 + 1):
-        psi = -psi_max + i * step if i > 0 else -psi_max
-        f_mirror, f_here = _psi_pair(params, P, -psi, t_b, direction, kappa, level, slope,
-                                     shoulder, folded)
-        fs[i], fs[m - 1 - i] = f_here, f_mirror
+    for sweep in range(2):
+        for i in range(m // 2 + 1):
+            if _psi_coarse(i, m) != (sweep == 0):
+                continue
+            psi = -psi_max + i * step if i > 0 else -psi_max
+            f_mirror, f_here = _psi_pair(params, P, -psi, t_b, direction, kappa, level, slope,
+                                         shoulder, folded)
+            fs[i], fs[m - 1 - i] = f_here, f_mirror
+        if sweep == 0 and _psi_screened(fs, m):
+            return n
     roots = np.empty(m)
     scratch = np.empty(6)
     nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, shoulder,
@@ -1714,15 +1755,21 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     step = 2.0 * psi_max / (m - 1)
     scratch = np.empty(6)
     # theta1 is even in psi: one placement serves the grid point and its mirror.
+    # Screening samples first (_psi_screened); the rest only where they do not settle it.
     fs = np.empty(m)
-    for i in range(m // 2 + 1):
-        psi = -psi_max + i * step if i > 0 else -psi_max
-        x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
-        if not math.isfinite(x):
-            fs[i] = fs[m - 1 - i] = math.nan
-            continue
-        fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, x, root, lo, hi,
-                                              math.pi - psi if folded else psi)
+    for sweep in range(2):
+        for i in range(m // 2 + 1):
+            if _psi_coarse(i, m) != (sweep == 0):
+                continue
+            psi = -psi_max + i * step if i > 0 else -psi_max
+            x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
+            if not math.isfinite(x):
+                fs[i] = fs[m - 1 - i] = math.nan
+                continue
+            fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, x, root, lo, hi,
+                                                  math.pi - psi if folded else psi)
+        if sweep == 0 and _psi_screened(fs, m):
+            return n
     roots = np.empty(m)
     nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, root, folded,
                     True, lo, hi, scratch, roots)
