@@ -243,6 +243,8 @@ HUNT_REGRESSIONS = [
                 1.000000082740371e-09, -2.92631940225605]),                # C 1e-7 from axis 1
     ('wu2015', [-2.177387950230881, 1.580185938104857, 1.8184776870437698, -0.8848823730308357,
                 1.000000082740371e-09, -1.5921822989368755]),              # fold 1e-9, theta5 ~ 0
+    ('ma1400', [-2.200992219586925, 1.746548600398691, -1.8736808951698682,
+                -0.0024545336550554353, -0.6246012815911821, -3.063420596915887]),  # fold 3e-7
 ]
 
 
@@ -315,3 +317,24 @@ def test_taylor_bounds_hold_on_dense_samples(scale):
         assert np.abs(G[:, 1]).min() >= slope_low - 1e-15 * M[1], (trial, slope_low)
         proven += (g_low > 0.0) + (slope_low > 0.0)
     assert proven > 100           # the bounds are not vacuous
+
+
+def test_close_pair_at_stretch_is_two_rows_with_the_source_among_them():
+    # wu2015, the elbow 1e-7 rad from full stretch: two exact solutions 3e-6 rad apart. The
+    # dense reference merges them; the enumeration once returned only the source's partner
+    # (missing the source by 3e-6). Both rows solve the pose to rounding while the points
+    # between them do not, so they are two solutions, and the source is one of them.
+    model = RobotModel.wu2015()
+    q = np.array([-1.3736777214758638, 0.8593552091563699, -1.323114867546023,
+                  0.010606560752520977, 1.2675441699716359, 2.5155532103182705])
+    T = model.fk(q)
+    S = model.ik_all(T, within_limits=False)
+    gaps = np.abs((S - q + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+    assert gaps.min() < 1e-8
+    partner = S[np.argsort(gaps)[1]]
+    assert 1e-6 < np.sort(gaps)[1] < 1e-4
+    errors = [sum(pose_errors(model.fk(x), T)) for x in (S[np.argmin(gaps)], partner)]
+    assert max(errors) < 1e-14
+    midpoint = S[np.argmin(gaps)] + 0.5 * ((partner - S[np.argmin(gaps)] + np.pi)
+                                           % (2 * np.pi) - np.pi)
+    assert sum(pose_errors(model.fk(midpoint), T)) > 100.0 * max(errors)
