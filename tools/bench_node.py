@@ -3,9 +3,12 @@ Benchmark of the running node over DDS, beside a do-nothing rclpy echo node as t
 
 Each node runs in its own process; this process streams targets at 1 kHz and at 250 Hz
 and measures the round trip (publish -> JointState received), losses, and sequential
-``solve_ik`` calls per second. Run: ``python tools/bench_node.py`` in a built, sourced
-workspace (``./run.sh bench`` does it all). ``--echo`` runs the echo node itself (the
-benchmark starts it so).
+``solve_ik`` calls per second. The echo node answers both the stream and ``solve_ik`` with a
+fixed message, so its figures are the floor rclpy and DDS set on this machine. The two nodes
+run in turns (echo, ours, echo, ours, ...), and each ratio is the median of the rounds'
+ratios, so a change of the shared machine's speed during the run falls on both. Run:
+``python tools/bench_node.py`` in a built, sourced workspace (``./run.sh bench`` does it
+all). ``--echo`` runs the echo node itself (the benchmark starts it so).
 """
 
 import argparse
@@ -27,9 +30,16 @@ ECHO_NODE = 'ma1400_ik_echo'
 
 
 def echo_main():
-    """Run a do-nothing node with the same topics and executor: PoseStamped in, JointState out."""
+    """
+    Run a do-nothing node with the same topics, service and executor as the real one.
+
+    PoseStamped in, a fixed JointState out; ``solve_ik`` answers every request with a fixed
+    success, without IK.
+    """
     import rclpy
     from geometry_msgs.msg import PoseStamped
+    from ma1400_ik.client import SOLVE_SERVICE
+    from ma1400_ik_interfaces.srv import SolveIK
     from ma1400_ik.node import make_executor
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,7 +58,15 @@ def echo_main():
         out.position = [0.0] * 6
         pub.publish(out)
 
+    def on_solve(request, response):
+        response.success, response.error_code = True, SolveIK.Response.SUCCESS
+        response.message = 'echo'
+        response.solution.name = names
+        response.solution.position = [0.0] * 6
+        return response
+
     node.create_subscription(PoseStamped, TARGET_TOPIC, on_target, qos)
+    node.create_service(SolveIK, SOLVE_SERVICE, on_solve)
     executor = make_executor()
     executor.add_node(node)
     try:
@@ -137,9 +155,12 @@ def start_to_ready(cmd, runs=3):
 def main(argv=None):
     parser = argparse.ArgumentParser(description='ma1400_ik node benchmark')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
-    parser.add_argument('--fast-seconds', type=float, default=10.0, help='1 kHz run length')
-    parser.add_argument('--slow-seconds', type=float, default=60.0, help='250 Hz run length')
-    parser.add_argument('--service-calls', type=int, default=2000)
+    parser.add_argument('--fast-seconds', type=float, default=5.0,
+                        help='1 kHz run length per round')
+    parser.add_argument('--slow-seconds', type=float, default=20.0,
+                        help='250 Hz run length per round')
+    parser.add_argument('--service-calls', type=int, default=2000, help='per round')
+    parser.add_argument('--rounds', type=int, default=3, help='turns of each node')
     args = parser.parse_args(argv)
     if args.echo:
         return echo_main()
@@ -149,21 +170,35 @@ def main(argv=None):
     model = RobotModel.from_yaml(config)
     Ts = seam_targets(model)
     runs = [(1000.0, args.fast_seconds), (250.0, args.slow_seconds)]
-    print('node benchmark: round trip over DDS on this machine (client in its own process)')
+    print('node benchmark: round trip over DDS on this machine (client in its own process); '
+          '%d rounds of echo node then ik_node' % args.rounds)
     node_cmd = [find_executable(), '--ros-args', '--params-file', config]
+    echo_cmd = [sys.executable, os.path.abspath(__file__), '--echo']
     ready = start_to_ready(node_cmd)
     print('  ik_node    start to ready (process start to its "ready" log, numba kernels loaded '
           'from the warm cache): median %.2f s of %d starts (%s s)'
           % (float(np.median(ready)) if ready else float('nan'), len(ready),
              ', '.join('%.2f' % r for r in ready)), flush=True)
-    echo, _ = measure('echo node', [sys.executable, os.path.abspath(__file__), '--echo'],
-                      Ts, runs, 0, model)
-    ours, calls = measure('ik_node', node_cmd, Ts, runs, args.service_calls, model)
-    for (rate, _, _, _, rtt_e), (_, _, sent, got, rtt_o) in zip(echo, ours):
-        print("  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node's"
-              % (rate, np.percentile(rtt_o, 50) / np.percentile(rtt_e, 50)))
+    rounds = []
+    for k in range(args.rounds):
+        print('  round %d' % (k + 1), flush=True)
+        rounds.append((measure('echo node', echo_cmd, Ts, runs, args.service_calls, model),
+                       measure('ik_node', node_cmd, Ts, runs, args.service_calls, model)))
+    print('  over the %d rounds (median of the per-round ratios; each round\'s in brackets):'
+          % args.rounds)
+    for i, (rate, _) in enumerate(runs):
+        ratios = [np.percentile(ours[0][i][4], 50) / np.percentile(echo[0][i][4], 50)
+                  for echo, ours in rounds]
+        print("  at %4.0f Hz: ik_node round-trip p50 is %.2fx the echo node's (%s)"
+              % (rate, float(np.median(ratios)), ', '.join('%.2f' % r for r in ratios)))
+    ours_calls = [ours[1] for _, ours in rounds]
+    echo_calls = [echo[1] for echo, _ in rounds]
+    print('  sequential solve_ik calls: ik_node %.0f calls/s, echo node %.0f calls/s (medians); '
+          "ik_node's rate is %.2fx the echo's (%s)"
+          % (float(np.median(ours_calls)), float(np.median(echo_calls)),
+             float(np.median([o / e for o, e in zip(ours_calls, echo_calls)])),
+             ', '.join('%.2f' % (o / e) for o, e in zip(ours_calls, echo_calls))))
     return 0
-
 
 if __name__ == '__main__':
     sys.exit(main())
