@@ -505,10 +505,11 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
     """
     Isolate and close the real roots of g in [lo, hi] by the rigorous tests of _roots_of_g.
 
-    Intervals of the grid's width, each proven free of roots, or holding exactly one simple
-    root (closed by bisection into ``roots``), or subdivided 16-fold, twice at most. The
-    proofs use endpoint values with bounds on g'' and, where those fail, g's Taylor model
-    (:func:`_taylor_bounds`).
+    Intervals of the grid's width from ``lo`` on (the last one may end beyond ``hi``), each
+    proven free of roots, or holding exactly one simple root (closed by bisection into
+    ``roots``), or subdivided 16-fold, twice at most: the enumeration's widths, whose
+    offset tables are made once (``_SUB_COS``, ``_MID_COS``). The proofs use endpoint values
+    with bounds on g'' and, where those fail, g's Taylor model (:func:`_taylor_bounds`).
     :return: the number of roots, or -1 when some interval stays undecided (a flat stretch,
         a double root or a close pair) or ``roots`` is full.
     """
@@ -519,19 +520,15 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
     s_lo, s_hi, s_glo, s_ghi = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
     s_d1, s_d2 = np.empty(cap), np.empty(cap)      # g', g'' at the midpoint (depth > 0)
     s_depth = np.empty(cap, dtype=np.int64)
-    # Per depth 1, 2: cos and sin of the offsets of a subdivision's inner ends and midpoints
-    # from its start (all intervals of one depth have one width), made when first needed.
-    tables = np.zeros((3, 4, _SUBDIVIDE))
-    made = np.zeros(3, dtype=np.bool_)
     work = np.empty((4, _SUBDIVIDE))
     inner = np.empty(_SUBDIVIDE - 1)
     mid0, mid1, mid2 = np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE)
-    n_top = max(1, int(math.ceil((hi - lo) / (TWO_PI / _GRID))))
-    top = (hi - lo) / n_top
+    top = TWO_PI / _GRID
+    n_top = max(1, int(math.ceil((hi - lo) / top)))
     found = 0
     g_next = _trig(a, b, lo)[0]
     for i in range(n_top):
-        x1 = hi if i == n_top - 1 else lo + top * (i + 1)
+        x1 = lo + top * (i + 1)
         s_lo[0], s_hi[0], s_glo[0], s_depth[0] = lo + top * i, x1, g_next, 0
         g_next = _trig(a, b, x1)[0]
         s_ghi[0] = g_next
@@ -580,19 +577,13 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
                 continue
             if depth == 2:
                 return -1
-            sub = w / _SUBDIVIDE
+            sub = _SUB_WIDTH[depth]
             d = depth + 1
-            if not made[d]:
-                for j in range(_SUBDIVIDE):
-                    tables[d, 0, j], tables[d, 1, j] = math.cos(sub * (j + 1)), \
-                        math.sin(sub * (j + 1))
-                    tables[d, 2, j], tables[d, 3, j] = math.cos(sub * (j + 0.5)), \
-                        math.sin(sub * (j + 0.5))
-                made[d] = True
             cl, sl = math.cos(x0), math.sin(x0)
-            _trig_batch(a, b, cl, sl, tables[d, 0, :_SUBDIVIDE - 1],
-                        tables[d, 1, :_SUBDIVIDE - 1], work, inner, inner, inner, False)
-            _trig_batch(a, b, cl, sl, tables[d, 2], tables[d, 3], work, mid0, mid1, mid2, True)
+            _trig_batch(a, b, cl, sl, _SUB_COS[depth], _SUB_SIN[depth], work, inner, inner,
+                        inner, False)
+            _trig_batch(a, b, cl, sl, _MID_COS[depth], _MID_SIN[depth], work, mid0, mid1, mid2,
+                        True)
             prev = g0
             for j in range(_SUBDIVIDE):
                 s_lo[n], s_hi[n], s_glo[n], s_depth[n] = x0 + sub * j, x0 + sub * (j + 1), \
