@@ -10,7 +10,7 @@ import math
 
 from conftest import FK_TOL, wrap
 from ma1400_ik.kinematics import RobotModel
-from ma1400_ik.kinematics.planning import edge_costs, solve_layers
+from ma1400_ik.kinematics.planning import solve_layers
 from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 import pytest
@@ -171,6 +171,19 @@ def test_an_unreachable_waypoint_is_a_gap_and_the_next_one_a_break(any_model):
 
 
 # ------------------------------------------------------------------ optimality
+
+
+def edge_costs(A, B, max_step, cost, weights):
+    """
+    Cost and validity of every edge between two layers, in numpy (the planner's are loops).
+
+    :param A: ndarray (ka, 6), rad. :param B: ndarray (kb, 6), rad.
+    :return: (cost (ka, kb), valid bool (ka, kb)).
+    """
+    d = B[None, :, :] - A[:, None, :]
+    c = np.max(np.abs(d) * weights, axis=2) if cost == 'max_abs' \
+        else np.sum(d * d * weights, axis=2)
+    return c, np.max(np.abs(d), axis=2) <= max_step
 
 
 def brute_force(layers, seed, max_step, cost, weights):
@@ -336,3 +349,24 @@ def test_a_non_rigid_pose_is_reported_and_the_rest_planned(model):
 def test_an_empty_seam_is_an_empty_success(model):
     plan = model.plan_path(np.zeros((0, 4, 4)))
     assert plan.success and plan.q.shape == (0, 6) and plan.segments() == []
+
+
+def test_the_compiled_programme_agrees_with_its_python_source():
+    from ma1400_ik.kinematics.kernels import JIT, py_func
+    from ma1400_ik.kinematics.planning import _dynamic_programme
+    if not JIT:
+        pytest.skip('kernels not compiled (MA1400_IK_NO_JIT=1)')
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        counts = rng.integers(0, 5, size=int(rng.integers(1, 9))).astype(np.int64)
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        Q = rng.uniform(-0.3, 0.3, size=(int(offsets[-1]), 6))
+        seed, has_seed = rng.uniform(-0.3, 0.3, size=6), bool(trial % 2)
+        w = rng.uniform(0.2, 2.0, size=6)
+        out = []
+        for fn in (_dynamic_programme, py_func(_dynamic_programme)):
+            choice = np.full(len(counts), -1, dtype=np.int64)
+            is_break = np.zeros(len(counts), dtype=np.bool_)
+            total = fn(Q, offsets, seed, has_seed, 0.25, trial % 4 // 2, w, choice, is_break)
+            out.append((choice.tolist(), is_break.tolist(), total))
+        assert out[0][:2] == out[1][:2] and abs(out[0][2] - out[1][2]) <= 1e-12

@@ -184,7 +184,7 @@ def main(argv=None):
         print('  round %d' % (k + 1), flush=True)
         rounds.append((measure('echo node', echo_cmd, Ts, runs, args.service_calls, model),
                        measure('ik_node', node_cmd, Ts, runs, args.service_calls, model)))
-    print('  over the %d rounds (median of the per-round ratios; each round\'s in brackets):'
+    print("  over the %d rounds (median of the per-round ratios; each round's in brackets):"
           % args.rounds)
     for i, (rate, _) in enumerate(runs):
         ratios = [np.percentile(ours[0][i][4], 50) / np.percentile(echo[0][i][4], 50)
@@ -199,6 +199,7 @@ def main(argv=None):
              float(np.median([o / e for o, e in zip(ours_calls, echo_calls)])),
              ', '.join('%.2f' % (o / e) for o, e in zip(ours_calls, echo_calls))))
     return 0
+
 
 if __name__ == '__main__':
     sys.exit(main())

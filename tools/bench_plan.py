@@ -1,7 +1,7 @@
 """
 Benchmark of whole-seam planning: a 10,000-waypoint seam in one call, beside ``ik_path``.
 
-Prints waypoints/s of ``RobotModel.plan_path`` (and of its two parts: ``ik_all`` per pose and
+Prints waypoints/s of ``RobotModel.plan_path`` (and of its two parts: ``ik_all_many`` and
 the dynamic programme), of ``ik_path`` on the same seam, and the round trip of the node's
 ``~/plan_path`` service for it (``--no-node`` skips that). Run it in a built, sourced
 workspace: ``python tools/bench_plan.py``. Figures from a shared machine are indicative only.
@@ -92,8 +92,10 @@ def main(argv=None):
              platform.python_version()))
     print('(shared machine: figures are indicative only)')
 
+    model.plan_path(Ts[:20], max_step=args.max_step)      # kernels loaded before timing
     t_plan, plan = best_of(args.repeats, lambda: model.plan_path(Ts, max_step=args.max_step))
-    t_all, layers = best_of(args.repeats, lambda: [model.ik_all(T) for T in Ts])
+    t_all, (S, counts) = best_of(args.repeats, lambda: model.ik_all_many(Ts))
+    layers = np.split(S, np.cumsum(counts)[:-1])
     t_dp, _ = best_of(args.repeats, lambda: solve_layers(layers, None, args.max_step,
                                                          'max_abs', np.ones(6)))
     t_chain, (Q, ok) = best_of(args.repeats,
@@ -101,9 +103,9 @@ def main(argv=None):
     k = np.array([L.shape[0] for L in layers])
     rows = [('plan_path (one call)', t_plan, '%s, %d breaks, largest step %.4f rad'
              % (plan.status, plan.breaks.size, plan.largest_step())),
-            ('  of which ik_all per pose', t_all, 'k = %d..%d nodes per waypoint, mean %.1f'
+            ('  of which ik_all_many', t_all, 'k = %d..%d nodes per waypoint, mean %.1f'
              % (k.min(), k.max(), k.mean())),
-            ('  of which the DP', t_dp, 'O(N k^2), numpy per layer'),
+            ('  of which the DP', t_dp, 'O(N k^2), one compiled kernel'),
             ('ik_path (greedy chain)', t_chain, 'fraction solved %.3f' % ok.mean())]
     if not args.no_node:
         seconds, response = node_round_trip(Ts, args.max_step)

@@ -557,6 +557,7 @@ def warm_up(model=None):
     model.ik_all_many(Ts)
     model.ik(T, np.stack([q + 0.01, q], axis=-1)[:, 0])          # a strided seed (a view)
     model.ik_path(Ts, q)
+    model.plan_path(Ts, q, max_step=0.1)
     P = np.empty(12)
     flange_floats(model._kernel_params, model._flange_pose(T), P)
     branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)

@@ -5,7 +5,8 @@ The seam's N poses make a layered graph. The nodes of waypoint i are every solut
 within the joint limits, every 2 pi winding included (``RobotModel.ik_all_many``). An edge joins a
 node of waypoint i - 1 to a node of waypoint i when no joint moves further than ``max_step``
 (rad). Dynamic programming over the layers finds, exactly, the path with the fewest breaks
-and, among those, the lowest cost: O(N k^2) for k nodes per waypoint, numpy per layer.
+and, among those, the lowest cost: O(N k^2) for k nodes per waypoint, in one compiled
+kernel (``kernels._kernel``: numba, or plain Python with ``MA1400_IK_NO_JIT=1``).
 
 Breaks. The plan is a sequence of segments; inside a segment every step is an edge. A break
 at waypoint i means the arm leaves the seam between waypoints i - 1 and i and must be brought
@@ -34,11 +35,13 @@ from typing import List, Optional
 
 import numpy as np
 
+from .kernels import _kernel
 from .transforms import pose_errors, rigid_mask
 
 TWO_PI = 2.0 * math.pi
 #: Edge costs ``plan_path`` knows.
 COSTS = ('max_abs', 'sum_sq')
+_COST_CODE = {'max_abs': 0, 'sum_sq': 1}
 #: Every value ``PathPlan.status`` can take.
 PLAN_STATUSES = ('success', 'no_continuous', 'joint_limits', 'unreachable', 'invalid_pose',
                  'invalid_seed')
@@ -156,27 +159,8 @@ def plan_path(model, Ts, seed=None, max_step=None, cost='max_abs', weights=None)
     rigid = rigid_mask(Ts) if n else np.zeros(0, dtype=bool)
     # Every waypoint's solutions in one batch call (a pose that is not rigid has none).
     Q, counts = model.ik_all_many(Ts)
-    layers = np.split(Q, np.cumsum(counts)[:-1]) if n else []
-    choice, breaks, total = solve_layers(layers, seed_q, max_step, cost, w)
-    return _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed_q)
-
-
-def edge_costs(A, B, max_step, cost, weights):
-    """
-    Costs and validity of every edge between two layers.
-
-    :param A: ndarray (ka, 6), rad. :param B: ndarray (kb, 6), rad.
-    :return: (cost (ka, kb), valid bool (ka, kb)).
-    """
-    d = B[None, :, :] - A[:, None, :]
-    a = np.abs(d)
-    if cost == 'max_abs':
-        c = np.max(a * weights, axis=2)
-    else:
-        c = np.sum(d * d * weights, axis=2)
-    if max_step is None:
-        return c, np.ones(c.shape, dtype=bool)
-    return c, np.max(a, axis=2) <= max_step
+    choice, breaks, total = _solve(Q, counts, seed_q, max_step, cost, w)
+    return _make_plan(model, Ts, Q, counts, rigid, choice, breaks, total, seed_q)
 
 
 def solve_layers(layers, seed, max_step, cost, weights):
@@ -185,73 +169,121 @@ def solve_layers(layers, seed, max_step, cost, weights):
 
     :param layers: list of N ndarrays (k_i, 6), rad (k_i may be 0).
     :param seed: ndarray (6,) or None.
+    :param max_step: float (rad) or None. :param cost: one of :data:`COSTS`.
+    :param weights: ndarray (6,), >= 0.
     :return: (choice, breaks, cost): int ndarray (N,) of the chosen node per layer (-1 where
         the layer is empty), sorted list of break indices, float total cost.
     """
-    n = len(layers)
-    # Per solved layer i: parent[i][b] is the node of layer source[i] that b comes from
-    # (_START: a free start), jumped[i][b] whether that move is a break.
-    parent, jumped, source = [None] * n, [None] * n, [None] * n
-    if seed is not None:
-        prev = (-1, seed[None, :], np.zeros(1), np.zeros(1))
-    else:
-        prev = None                      # (layer index, nodes, breaks, cost) of the last layer
-    for i, Q in enumerate(layers):
-        k = Q.shape[0]
-        if k == 0:
+    counts = np.array([L.shape[0] for L in layers], dtype=np.int64)
+    Q = np.concatenate([np.asarray(L, dtype=float).reshape(-1, 6) for L in layers]) \
+        if layers else np.zeros((0, 6))
+    return _solve(Q, counts, seed, max_step, cost, np.asarray(weights, dtype=float))
+
+
+def _solve(Q, counts, seed, max_step, cost, weights):
+    """:func:`solve_layers` on the layers' rows stacked, ``Q`` (M, 6), ``counts`` (N,)."""
+    n = counts.shape[0]
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    choice = np.full(n, -1, dtype=np.int64)
+    is_break = np.zeros(n, dtype=np.bool_)
+    total = _dynamic_programme(
+        np.ascontiguousarray(Q, dtype=float), offsets,
+        np.zeros(6) if seed is None else np.ascontiguousarray(seed, dtype=float),
+        seed is not None, math.inf if max_step is None else float(max_step),
+        _COST_CODE[cost], np.ascontiguousarray(weights, dtype=float), choice, is_break)
+    return choice, np.flatnonzero(is_break).tolist(), total
+
+
+@_kernel
+def _dynamic_programme(Q, offsets, seed, has_seed, max_step, cost, w, choice, is_break):
+    """
+    Run the dynamic programme of :func:`solve_layers`, layer by layer over the stacked rows.
+
+    Per node b of layer i: B[b] the fewest breaks and C[b] the lowest cost of a path from the
+    start to it; parent[b] the node of the previous solved layer it comes from (its index in
+    that layer; -1 for a free start) and jumped[b] whether that move is a break. A node is
+    reached either along an edge from the previous layer (when that layer is waypoint i - 1:
+    among the valid edges, fewest breaks first, then cost) or by a break from any node with
+    the fewest breaks so far (then cost); the break wins when it has fewer breaks, or as many
+    and a strictly lower cost. Ties keep the lowest index (as numpy's argmin).
+
+    :param Q: ndarray (M, 6), rad: layer i's nodes are rows offsets[i]:offsets[i + 1].
+    :param offsets: int64 ndarray (N + 1,). :param seed: ndarray (6,), used if ``has_seed``.
+    :param max_step: float, rad (inf: no limit). :param cost: 0 'max_abs', 1 'sum_sq'.
+    :param w: ndarray (6,), the weights. :param choice: int64 ndarray (N,), filled with the
+        chosen node per layer (-1 where empty). :param is_break: bool ndarray (N,), filled.
+    :return: the total cost (0.0 when no layer is solved).
+    """
+    n = offsets.shape[0] - 1
+    m = Q.shape[0]
+    B, C = np.empty(m), np.empty(m)
+    parent = np.empty(m, dtype=np.int64)
+    jumped = np.zeros(m, dtype=np.bool_)
+    source = np.full(n, -1, dtype=np.int64)
+    # The previous solved layer: -2 none yet (a free start), -1 the seed (one node, B = C = 0).
+    last = -1 if has_seed else -2
+    for i in range(n):
+        o0, o1 = offsets[i], offsets[i + 1]
+        if o1 == o0:
             continue
-        if prev is None:
-            B, C = np.zeros(k), np.zeros(k)
-            par, jump = np.full(k, _START), np.zeros(k, dtype=bool)
-        else:
-            j, P, PB, PC = prev
-            c, valid = edge_costs(P, Q, max_step, cost, weights)
-            cols = np.arange(k)
-            # A break: from a node with the fewest breaks so far, by any move, costed too.
-            fewest = PB.min()
-            Cb = np.where((PB == fewest)[:, None], PC[:, None] + c, np.inf)
-            arg_b = np.argmin(Cb, axis=0)
-            bB, bC = fewest + 1.0, Cb[arg_b, cols]
-            if j == i - 1:
-                # Continuing: along an edge, fewest breaks first, then the cost.
-                minB = np.where(valid, PB[:, None], np.inf).min(axis=0)
-                Cm = np.where(valid & (PB[:, None] == minB[None, :]), PC[:, None] + c, np.inf)
-                arg = np.argmin(Cm, axis=0)
-                cC = Cm[arg, cols]
-                jump = (minB > bB) | ((minB == bB) & (bC < cC))
-                B = np.where(jump, bB, minB)
-                C = np.where(jump, bC, cC)
-                par = np.where(jump, arg_b, arg)
-            else:                        # after an unsolved waypoint: only breaks
-                B, C, par, jump = np.full(k, bB), bC, arg_b, np.ones(k, dtype=bool)
-            source[i] = j
-        parent[i], jumped[i] = par, jump
-        prev = (i, Q, B, C)
-    choice = np.full(n, -1)
-    if prev is None or prev[0] < 0:
-        return choice, [], 0.0
-    i, _, B, C = prev
-    b = _lex_argmin(B, C)
-    total = float(C[b])
-    breaks = []
+        if last == -2:
+            for b in range(o0, o1):
+                B[b], C[b], parent[b], jumped[b] = 0.0, 0.0, -1, False
+            last = i
+            continue
+        p0, p1 = (0, 1) if last == -1 else (offsets[last], offsets[last + 1])
+        fewest = math.inf
+        for a in range(p0, p1):
+            fewest = min(fewest, 0.0 if last == -1 else B[a])
+        continuing = last == i - 1
+        for b in range(o0, o1):
+            b_cost, b_arg = math.inf, -1                  # the best break
+            e_breaks, e_cost, e_arg = math.inf, math.inf, -1      # the best edge
+            for a in range(p0, p1):
+                c, step = 0.0, 0.0
+                for j in range(6):
+                    d = Q[b, j] - (seed[j] if last == -1 else Q[a, j])
+                    step = max(step, abs(d))
+                    if cost == 0:
+                        c = max(c, abs(d) * w[j])
+                    else:
+                        c += d * d * w[j]
+                pb = 0.0 if last == -1 else B[a]
+                v = (0.0 if last == -1 else C[a]) + c
+                if pb == fewest and v < b_cost:
+                    b_cost, b_arg = v, a - p0
+                if continuing and step <= max_step:
+                    if pb < e_breaks:
+                        e_breaks, e_cost, e_arg = pb, v, a - p0
+                    elif pb == e_breaks and v < e_cost:
+                        e_cost, e_arg = v, a - p0
+            b_breaks = fewest + 1.0
+            if not continuing or e_breaks > b_breaks or (e_breaks == b_breaks
+                                                         and b_cost < e_cost):
+                B[b], C[b], parent[b], jumped[b] = b_breaks, b_cost, b_arg, True
+            else:
+                B[b], C[b], parent[b], jumped[b] = e_breaks, e_cost, e_arg, False
+        source[i] = last
+        last = i
+    if last < 0:
+        return 0.0
+    # The end: fewest breaks, then lowest cost; then back along the parents.
+    i, best = last, offsets[last]
+    for b in range(offsets[last], offsets[last + 1]):
+        if B[b] < B[best] or (B[b] == B[best] and C[b] < C[best]):
+            best = b
+    total = C[best]
+    b = best - offsets[i]
     while i >= 0:
         choice[i] = b
-        p = int(parent[i][b])
-        if p == _START:
+        row = offsets[i] + b
+        if jumped[row]:
+            is_break[i] = True
+        if parent[row] < 0:
             break
-        if jumped[i][b]:
-            breaks.append(i)
-        i, b = source[i], p
-    return choice, sorted(breaks), total
-
-
-_START = -1
-
-
-def _lex_argmin(B, C):
-    """Index of the smallest (B, C) pair, B first."""
-    idx = np.flatnonzero(B == B.min())
-    return int(idx[np.argmin(C[idx])])
+        i, b = source[i], parent[row]
+    return total
 
 
 def _empty_plan(n, status, message):
@@ -260,12 +292,12 @@ def _empty_plan(n, status, message):
                     np.zeros(n, dtype=int))
 
 
-def _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed):
+def _make_plan(model, Ts, Q, counts, rigid, choice, breaks, total, seed):
     n = Ts.shape[0]
     q = np.full((n, 6), np.nan)
     ok = choice >= 0
-    for i in np.flatnonzero(ok):
-        q[i] = layers[i][choice[i]]
+    starts = np.cumsum(counts) - counts
+    q[ok] = Q[starts[ok] + choice[ok]]
     if ok.any():
         # ik_all verifies every row already; this states the guarantee at the plan's edge.
         pe, oe = pose_errors(model.fk(q[ok]), Ts[ok])
@@ -275,10 +307,9 @@ def _make_plan(model, Ts, layers, rigid, choice, breaks, total, seed):
     winding = np.zeros((n, 6), dtype=int)
     winding[ok] = np.round((q[ok] - _wrap(q[ok])) / TWO_PI).astype(int)
     branch = [model.branch_of(q[i]) if ok[i] else None for i in range(n)]
-    counts = np.array([L.shape[0] for L in layers], dtype=int)
     status, message = _summary(model, Ts, rigid, ok, breaks, seed, n)
     return PathPlan(q, ok, status, message, total, branch, winding,
-                    np.array(breaks, dtype=int), counts)
+                    np.array(breaks, dtype=int), counts.astype(int))
 
 
 def _summary(model, Ts, rigid, ok, breaks, seed, n):
