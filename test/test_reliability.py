@@ -47,6 +47,9 @@ def test_flood_with_parameter_changes_publishes_only_verified_continuous_solutio
     assert node.alive() and out['unanswered'] == 0 and out['parameter_changes'] >= 3
     assert out['received'] > 0 and out['worst_fk'] <= 1e-10
     assert out['largest_step'] <= 0.6          # never more than max_joint_step (0.5 / 0.6)
+    # Consecutive targets are 0.0016 rad apart on the seam: the solutions follow it (a
+    # larger step between solutions received comes from targets lost in between).
+    assert out['largest_adjacent_step'] < 0.05
     assert len(out['service_ms']) > 10
 
 

@@ -159,21 +159,36 @@ def check_stream(s, Ts, model, indices=None):
     """
     FK-verify every solution received; the continuity of the solutions in publish order.
 
+    Two steps: between consecutive solutions received (across any targets lost between
+    them, the arm's move as the stream's consumer sees it), and between the solutions of
+    consecutive targets (both received: the solver's own continuity along the seam).
+
     :param s: ma1400_ik.client.Streamer.
     :param Ts: ndarray (M, 4, 4), metres: its poses.
     :param indices: the targets to check (every one published by default).
-    :return: dict: sent, received, worst_fk (m or rad), largest_step (rad), rtt_ms ndarray.
+    :return: dict: sent, received, worst_fk (m or rad), largest_step (rad, received in
+        order), largest_adjacent_step (rad, consecutive targets), longest_loss (targets in
+        a row without an answer), rtt_ms ndarray.
     """
-    indices = range(s.index) if indices is None else indices
+    indices = list(range(s.index) if indices is None else indices)
     keys = s.answered(indices)
     Q = s.positions(keys)
     worst = 0.0
     if keys:
         pe, oe = pose_errors(model.fk(Q), Ts[[i % len(Ts) for i in keys]])
         worst = max(float(pe.max()), float(oe.max()))
-    jump = float(np.max(np.abs(np.diff(Q, axis=0)))) if len(Q) > 1 else 0.0
+    steps = np.max(np.abs(np.diff(Q, axis=0)), axis=1) if len(Q) > 1 else np.zeros(0)
+    gaps = np.diff(np.array(keys)) if len(keys) > 1 else np.zeros(0, dtype=int)
+    adjacent = steps[gaps == 1]
+    got = set(keys)
+    longest = run = 0
+    for i in indices:
+        run = 0 if i in got else run + 1
+        longest = max(longest, run)
     return {'sent': len(indices), 'received': len(keys), 'worst_fk': worst,
-            'largest_step': jump, 'rtt_ms': s.round_trips_ms(keys)}
+            'largest_step': float(steps.max()) if steps.size else 0.0,
+            'largest_adjacent_step': float(adjacent.max()) if adjacent.size else 0.0,
+            'longest_loss': longest, 'rtt_ms': s.round_trips_ms(keys)}
 
 
 def flood(node, model, rate, seconds, service_period=0.05, parameter_period=1.0):
@@ -309,12 +324,15 @@ def main(argv=None):
                 print('  ', f)
         elif args.run == 'flood':
             out = flood(node, model, args.rate or 2000.0, args.seconds or 30.0)
-            print('flood: %d targets at %.0f Hz, %d solutions received (%.1f %%), worst FK '
-                  '%.1e, largest joint step %.4f rad; %d service calls during the flood: p50 '
-                  '%.2f ms, p99 %.2f ms, %d unanswered; %d live parameter changes'
+            print('flood: %d targets at %.0f Hz, %d solutions received (%.1f %%; at most %d '
+                  'targets lost in a row), worst FK %.1e, largest joint step %.4f rad between '
+                  'solutions received (%.4f rad between consecutive targets); %d service calls '
+                  'during the flood: p50 %.2f ms, p99 %.2f ms, %d unanswered; %d live '
+                  'parameter changes'
                   % (out['sent'], args.rate or 2000.0, out['received'],
-                     100.0 * out['received'] / out['sent'], out['worst_fk'],
-                     out['largest_step'], len(out['service_ms']),
+                     100.0 * out['received'] / out['sent'], out['longest_loss'],
+                     out['worst_fk'], out['largest_step'], out['largest_adjacent_step'],
+                     len(out['service_ms']),
                      np.percentile(out['service_ms'], 50), np.percentile(out['service_ms'], 99),
                      out['unanswered'], out['parameter_changes']))
             for kind, ms in sorted(out['service_ms_by_kind'].items()):
