@@ -13,8 +13,10 @@ grids and bisection. Three grids, each regular where another one is singular:
 - the signed elbow angle near each reach boundary (full stretch or fold), where the elbow
   angle, not theta6, resolves the solutions.
 
-Every root is completed to six joints and checked by the model's DH FK; the union is
-deduplicated at ``REFERENCE_DUPLICATE`` (rad), keeping the most accurate row.
+Every root is completed to six joints and checked by the model's DH FK; a root that solves
+the pose only loosely (an ill-conditioned grid, as near full stretch with C near axis 1) is
+first refined by Gauss-Newton on its own DH product with a finite-difference Jacobian. The
+union is deduplicated at ``REFERENCE_DUPLICATE`` (rad), keeping the most accurate row.
 """
 
 import numpy as np
@@ -26,6 +28,8 @@ REFERENCE_FK = 1e-9
 REFERENCE_DUPLICATE = 1e-7
 REFERENCE_MERGE = 1e-4
 REFERENCE_NOISE = 1e-14
+#: Roots with an FK error (max abs entry) in this range are refined before the check.
+REFERENCE_REFINE = (1e-14, 1e-6)
 
 
 def dh_matrix(theta, d, a, alpha):
@@ -298,7 +302,11 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
         found += _elbow_search(pose, 4096, 4000)
     rows, errors = [], []
     for theta in found:
-        err = np.abs(model.dh.fk(np.array(theta)) - T_flange).max()
+        theta = np.array(theta)
+        err = np.abs(model.dh.fk(theta) - T_flange).max()
+        if REFERENCE_REFINE[0] < err <= REFERENCE_REFINE[1]:
+            theta = _refine(model, T_flange, theta)
+            err = np.abs(model.dh.fk(theta) - T_flange).max()
         if err < REFERENCE_FK:
             rows.append(theta)
             errors.append(err)
@@ -312,6 +320,42 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
                    for j in keep):
             keep.append(i)
     return rows[keep]
+
+
+def _dh_product(model, thetas):
+    """Flange poses (N, 4, 4) of DH angles (N, 6), as products of :func:`dh_matrix`."""
+    T = np.broadcast_to(np.eye(4), (len(thetas), 4, 4))
+    for i in range(6):
+        T = T @ dh_matrix(thetas[:, i], model.dh.d[i], model.dh.a[i], model.dh.alpha[i])
+    return T
+
+
+def _refine(model, T_flange, theta, h=1e-6, iterations=40, max_move=1e-4):
+    """
+    Gauss-Newton on the 12 entries of the pose error, from ``theta`` (6,), DH angles (rad).
+
+    Central differences give the Jacobian; a step is kept only where the largest entry of
+    the error falls, and no angle moves further than ``max_move`` from where it started.
+    :return: the refined angles (``theta`` itself when nothing improved).
+    """
+    def error(th):
+        return (_dh_product(model, th[None])[0] - T_flange)[:3].ravel()
+
+    start, best = theta.copy(), theta.copy()
+    e = error(best)
+    for _ in range(iterations):
+        probes = np.concatenate([best + h * np.eye(6), best - h * np.eye(6)])
+        D = (_dh_product(model, probes) - T_flange)[:, :3].reshape(12, 12)
+        J = ((D[:6] - D[6:]) / (2.0 * h)).T
+        step = np.linalg.lstsq(J, -e, rcond=None)[0]
+        trial = best + step
+        if np.abs(trial - start).max() > max_move:
+            break
+        e_trial = error(trial)
+        if not np.abs(e_trial).max() < np.abs(e).max():
+            break
+        best, e = trial, e_trial
+    return best
 
 
 def _same_solution(model, T_flange, r, s, err_r, err_s):

@@ -338,3 +338,49 @@ def test_close_pair_at_stretch_is_two_rows_with_the_source_among_them():
     midpoint = S[np.argmin(gaps)] + 0.5 * ((partner - S[np.argmin(gaps)] + np.pi)
                                            % (2 * np.pi) - np.pi)
     assert sum(pose_errors(model.fk(midpoint), T)) > 100.0 * max(errors)
+
+
+#: wu2015 DH angles, full stretch with C 1e-5..1e-7 m from axis 1: offset_wrist's axis search
+#: once bisected a reach-boundary root onto an elbow angle where it is undefined and raised
+#: a TypeError there (reached when the kernels hand a pose off, or run without numba).
+TWIN_AXIS_BOUNDARY = [
+    [0.5871900986367464, 1.6614183447664763, -1.3231150675460235, 0.1697590185264577,
+     -1.0478272493820002, -1.1410797755437674],
+    [-1.6854104886454808, 1.6614183287756892, -1.3231049675460234, 1.094739240251621,
+     -0.6458384535030297, -1.9417503960740563],
+    [-0.49209689497121634, -1.6614244091275532, -1.3231149685460235, -1.6188938166832438,
+     0.10410791329323477, 1.8410758523967878],
+]
+
+
+@pytest.mark.parametrize('theta', TWIN_AXIS_BOUNDARY)
+def test_the_python_enumeration_survives_an_undefined_boundary_root(monkeypatch, theta):
+    model = RobotModel.wu2015()
+    T = model.fk(model.theta_to_q(np.array(theta)))
+    S = python_ik_all(monkeypatch, model, T, within_limits=False)
+    assert S.shape[0] > 0
+    pe, oe = pose_errors(model.fk(S), T)
+    assert np.all(pe <= model.tolerance) and np.all(oe <= model.tolerance)
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_refine_brings_a_nearby_configuration_to_the_solution(name):
+    model = RobotModel.builtin(name)
+    rng = np.random.default_rng(17)
+    params = model._kernel_params
+    for q0 in random_q_within_limits(model, rng, 20):
+        T = model.fk(q0)
+        P = np.empty(12)
+        kernels.flange_floats(params, np.ascontiguousarray(model.flange_pose(T)), P)
+        q = q0 + rng.uniform(-3e-5, 3e-5, 6)
+        pe, oe = pose_errors(model.fk(q), T)
+        p2, o2 = kernels.refine(params, P, T, q, float(pe), float(oe), kernels.REFINE_MOVE)
+        assert p2 + o2 < 1e-14
+        assert (p2, o2) == pytest.approx(pose_errors(model.fk(q), T), abs=1e-15)
+        assert np.abs(q - q0).max() < 1e-9
+        # Never further than REFINE_MOVE from where it starts, and never worse.
+        far = q0 + 1e-2
+        pe, oe = pose_errors(model.fk(far), T)
+        start = far.copy()
+        p2, o2 = kernels.refine(params, P, T, far, float(pe), float(oe), kernels.REFINE_MOVE)
+        assert np.abs(far - start).max() <= kernels.REFINE_MOVE and p2 + o2 <= pe + oe

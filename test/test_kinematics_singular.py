@@ -463,6 +463,29 @@ def test_stretch_with_c_1mm_from_axis(name):
     assert bad <= 1
 
 
+#: Full stretch with C 1e-5 m from axis 1 (DH angles): the reduction places the source, and a
+#: genuine partner 8e-6 (paper) and 1.1e-5 rad (real) away, only to 2e-11; refined in joint
+#: space both are exact (1e-16), the midpoint between them is not (1e-11), and the reference,
+#: refined as well, has the same rows.
+STRETCH_AND_AXIS_1E5 = {
+    'paper': [-2.045002043499493, 1.6614182906218424, -1.3231149675460234, 2.527191879197564,
+              -0.1435486433343276, -0.43670476656484203],
+    'real': [-2.045002043499493, 1.6878304673277114, -1.2679114584199251, 2.527191879197564,
+             -0.1435486433343276, -0.43670476656484203],
+}
+
+
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_stretch_with_c_1e5_from_axis_is_exact_after_refinement(name):
+    model = geometry(name)
+    theta = np.array(STRETCH_AND_AXIS_1E5[name])
+    assert centre_distance(model, theta) == pytest.approx(1e-5, rel=1e-6)
+    assert judge(model, theta) == []
+    T = model.fk(model.theta_to_q(theta))
+    pe, oe = pose_errors(model.fk(model.ik_all(T, within_limits=False)), T)
+    assert np.all(pe + oe < 1e-14)
+
+
 @pytest.mark.xfail(strict=True, reason='full stretch with C within 1e-9..1e-5 m of axis 1 at '
                    'once (codimension 2): the theta1 search follows the elbow angle across '
                    'the reach boundary, but there the plane condition and the reach meet '

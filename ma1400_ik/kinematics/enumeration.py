@@ -35,10 +35,11 @@ from . import offset_wrist as ow
 from .branch import _F_TOL, _NEWTON_H
 from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
                       _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
-                      _I_WARM_RADIUS, _kernel, _warm_solve, all_finite, arm_branch,
+                      _I_WARM_RADIUS, _kernel, _refine_within_limits, _warm_solve, all_finite,
+                      arm_branch,
                       branch_angles, branch_value, CERTIFIED, fk_residual, flange_floats,
-                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, TWO_PI, VERIFIED,
-                      warm_branch)
+                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, refine, REFINE_ABOVE,
+                      REFINE_BELOW, REFINE_MOVE, TWO_PI, VERIFIED, warm_branch)
 from .warm import CERT_SLACK
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
@@ -686,6 +687,8 @@ def _window_answer(params, P, T, seed, radius, q, out, scratch):
     pe, oe = fk_residual(params, scratch, T)
     if not (pe <= params[_I_TOL] and oe <= params[_I_TOL]):
         return False
+    if pe + oe > REFINE_ABOVE:
+        pe, oe, step = _refine_within_limits(params, P, T, scratch, seed, pe, oe, step)
     for j in range(6):
         q[j] = scratch[j]
     out[0], out[1], out[2], out[3] = 0.0, pe, oe, step
@@ -2063,6 +2066,11 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
         for j in range(6):
             q[j] = _wrap(params[_I_SIGN + j] * (theta[i, j] - params[_I_SHIFT + j]))
         p_err, o_err = fk_residual(params, q, T)
+        if REFINE_ABOVE < p_err + o_err <= REFINE_BELOW:
+            # Solved only loosely (an ill-conditioned reduction): to rounding in q.
+            p_err, o_err = refine(params, P, T, q, p_err, o_err, REFINE_MOVE)
+            for j in range(6):
+                q[j] = _wrap(q[j])
         if p_err <= tol and o_err <= tol:
             for j in range(6):
                 theta[m, j] = q[j]

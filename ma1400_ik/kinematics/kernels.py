@@ -2,7 +2,8 @@
 Compiled kernels of the warm path and of the ``ik_path`` chain (numba, from this source).
 
 The kernels: one branch's f_b and its slope, the warm local solve, the angles of a root, the
-FK residual, the rigid-pose check, the warm certificate and the pose-by-pose chain.
+FK residual and the joint-space refinement of a loosely solved row, the rigid-pose check,
+the warm certificate and the pose-by-pose chain.
 
 Each kernel is a plain loop over floats and flat float64 arrays, compiled by numba
 (``@njit(cache=True)``) when numba is installed. With ``MA1400_IK_NO_JIT=1`` in the
@@ -383,6 +384,183 @@ def fk_residual(params, q, T):
     return pe, math.atan2(sin_angle, 0.5 * (trace - 1.0))
 
 
+#: A row whose FK residual (m + rad) is above REFINE_ABOVE is refined in joint space
+#: (:func:`refine`), moving no joint further than REFINE_MOVE (rad); ``ik_all`` refines
+#: its candidates up to REFINE_BELOW, so that a solution the reduction places only to 1e-9
+#: is verified (and kept) as the exact solution it is near.
+REFINE_ABOVE, REFINE_BELOW, REFINE_MOVE = 1e-13, 1e-6, 1e-4
+_REFINE_ITERATIONS = 40
+
+
+@_kernel
+def _flange_error(params, q, P, J, e):
+    """
+    Fill the flange pose error ``e`` (6,) of ``q`` against ``P`` and its Jacobian ``J`` (6, 6).
+
+    ``P``: the flange pose floats (u, v, w, c0 = p - d6 w; :func:`flange_floats`). In the DH
+    base frame, by the DH chain: e = (the flange origin's error, the rotation vector taking
+    FK's orientation to the pose's to first order: 1/2 sum_i r_i x f_i over the columns r_i
+    of FK's rotation and f_i of the pose's); J's column j = sign_j (z x (p - o), z), z and o
+    the axis and origin of joint j, p the flange origin. :return: |e| (m + rad, the two
+    norms' sum).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    px = py = pz = 0.0
+    for j in range(6):
+        # Joint j turns about the z axis of the frame so far, through its origin.
+        J[0, j], J[1, j], J[2, j] = px, py, pz
+        J[3, j], J[4, j], J[5, j] = r02, r12, r22
+        th = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
+        a, d = params[_I_DH_A + j], params[_I_DH_D + j]
+        ca, sa = params[_I_DH_CA + j], params[_I_DH_SA + j]
+        ct, st = math.cos(th), math.sin(th)
+        yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
+        px, py, pz = (px + r00 * a * ct + r01 * a * st + r02 * d,
+                      py + r10 * a * ct + r11 * a * st + r12 * d,
+                      pz + r20 * a * ct + r21 * a * st + r22 * d)
+        r00, r01, r02 = (r00 * ct + r01 * st, r00 * yx + r01 * yy + r02 * sa,
+                         r00 * zx + r01 * zy + r02 * ca)
+        r10, r11, r12 = (r10 * ct + r11 * st, r10 * yx + r11 * yy + r12 * sa,
+                         r10 * zx + r11 * zy + r12 * ca)
+        r20, r21, r22 = (r20 * ct + r21 * st, r20 * yx + r21 * yy + r22 * sa,
+                         r20 * zx + r21 * zy + r22 * ca)
+    for j in range(6):
+        ox, oy, oz = px - J[0, j], py - J[1, j], pz - J[2, j]
+        zx, zy, zz = J[3, j], J[4, j], J[5, j]
+        sign = params[_I_SIGN + j]
+        J[0, j], J[1, j], J[2, j] = (sign * (zy * oz - zz * oy), sign * (zz * ox - zx * oz),
+                                     sign * (zx * oy - zy * ox))
+        J[3, j], J[4, j], J[5, j] = sign * zx, sign * zy, sign * zz
+    d6 = params[_I_D6]
+    e[0], e[1], e[2] = (P[9] + d6 * P[6] - px, P[10] + d6 * P[7] - py,
+                        P[11] + d6 * P[8] - pz)
+    wx = wy = wz = 0.0
+    for i in range(3):
+        ax, ay, az = ((r00, r10, r20), (r01, r11, r21), (r02, r12, r22))[i]
+        bx, by, bz = P[3 * i], P[3 * i + 1], P[3 * i + 2]
+        wx += ay * bz - az * by
+        wy += az * bx - ax * bz
+        wz += ax * by - ay * bx
+    e[3], e[4], e[5] = 0.5 * wx, 0.5 * wy, 0.5 * wz
+    return (math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+            + math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]))
+
+
+@_kernel
+def refine(params, P, T, q, pe, oe, max_move):
+    """
+    Refine a verified solution ``q`` (6,) of tool pose T in joint space; return its residual.
+
+    Where the reduction to theta6 is ill-conditioned (the wrist centre near axis 1 with the
+    elbow near full stretch, theta5 near 0) a row can solve T only to 1e-11 and lie 1e-5 rad
+    from the exact solution. Gauss-Newton on the flange pose error (:func:`_flange_error`
+    against ``P``, the floats of T's flange pose): each step solves
+    (J^T J + mu I) dq = J^T e by Cholesky (mu = 1e-24 |J|^2, for the exact singularities of
+    J) and is halved up to 4 times until |e| falls.
+    A step that would move a joint more than ``max_move`` (rad) from the row given is not
+    taken. The result is kept only when its tool-pose residual ``fk_residual`` is lower than
+    (pe, oe), the row's own; else q is left as it was.
+
+    :return: (pe, oe) of q as left (m, rad).
+    """
+    mats = np.empty((3, 6, 6))                  # one allocation: J, J^T J, a trial's J
+    J, A, J_trial = mats[0], mats[1], mats[2]
+    vecs = np.empty((5, 6))
+    start, e, g, trial, e_trial = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
+    for j in range(6):
+        start[j] = q[j]
+    err = _flange_error(params, q, P, J, e)
+    for _ in range(_REFINE_ITERATIONS):
+        if err == 0.0:
+            break
+        scale = 0.0
+        for r in range(6):
+            g[r] = 0.0
+            for k in range(6):
+                g[r] += J[k, r] * e[k]
+            for c in range(6):
+                s = 0.0
+                for k in range(6):
+                    s += J[k, r] * J[k, c]
+                A[r, c] = s
+            scale += A[r, r]
+        mu = 1e-24 * scale + 1e-300
+        # Cholesky A + mu I = L L^T in place (lower triangle), then the two solves into g.
+        ok = True
+        for c in range(6):
+            d = A[c, c] + mu
+            for k in range(c):
+                d -= A[c, k] * A[c, k]
+            if not d > 0.0:
+                ok = False
+                break
+            A[c, c] = math.sqrt(d)
+            for r in range(c + 1, 6):
+                s = A[r, c]
+                for k in range(c):
+                    s -= A[r, k] * A[c, k]
+                A[r, c] = s / A[c, c]
+        if not ok:
+            break
+        for r in range(6):
+            s = g[r]
+            for k in range(r):
+                s -= A[r, k] * g[k]
+            g[r] = s / A[r, r]
+        for r in range(5, -1, -1):
+            s = g[r]
+            for k in range(r + 1, 6):
+                s -= A[k, r] * g[k]
+            g[r] = s / A[r, r]
+        new, step = math.inf, 1.0
+        for _ in range(5):
+            far = False
+            for j in range(6):
+                trial[j] = q[j] + step * g[j]
+                far = far or not abs(trial[j] - start[j]) <= max_move
+            if not far:
+                new = _flange_error(params, trial, P, J_trial, e_trial)
+                if new < err:
+                    break
+            step *= 0.5
+        if not new < err:
+            break
+        for j in range(6):
+            q[j] = trial[j]
+        err = _flange_error(params, q, P, J, e)
+    p2, o2 = fk_residual(params, q, T)
+    if p2 + o2 < pe + oe:
+        return p2, o2
+    for j in range(6):
+        q[j] = start[j]
+    return pe, oe
+
+
+@_kernel
+def _refine_within_limits(params, P, T, q, seed, pe, oe, step):
+    """
+    :func:`refine` a warm answer ``q``, kept only where it stays within the joint limits.
+
+    :return: (pe, oe, step): the residual and the largest joint move from ``seed`` of q as
+        left.
+    """
+    before = np.empty(6)
+    for j in range(6):
+        before[j] = q[j]
+    p2, o2 = refine(params, P, T, q, pe, oe, REFINE_MOVE)
+    inside = True
+    for j in range(6):
+        inside = inside and params[_I_LO + j] <= q[j] <= params[_I_HI + j]
+    if not inside:
+        for j in range(6):
+            q[j] = before[j]
+        return pe, oe, step
+    step = 0.0
+    for j in range(6):
+        step = max(step, abs(q[j] - seed[j]))
+    return p2, o2, step
+
+
 @_kernel
 def all_finite(x):
     """Tell whether every entry of the 1-D float64 array ``x`` is finite."""
@@ -489,6 +667,8 @@ def warm_branch(params, T, seed, q, out, theta, P, shoulder, elbow):
     tol = params[_I_TOL]
     if not (pe <= tol and oe <= tol):
         return NO_RESULT
+    if pe + oe > REFINE_ABOVE:
+        pe, oe, step = _refine_within_limits(params, P, T, q, seed, pe, oe, step)
     out[0], out[1], out[2], out[3] = iterations, pe, oe, step
     if step <= params[_I_WARM_RADIUS] and locally_unique(params, P, t6, shoulder, elbow, K,
                                                          step, slope):
@@ -561,6 +741,8 @@ def warm_up(model=None):
     P = np.empty(12)
     flange_floats(model._kernel_params, model._flange_pose(T), P)
     branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
+    # As the numpy enumeration calls it (kernels hand it a pose they do not handle).
+    refine(model._kernel_params, P, np.ascontiguousarray(T), q + 1e-6, 1.0, 1.0, REFINE_MOVE)
     return time.perf_counter() - t
 
 

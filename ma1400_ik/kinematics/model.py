@@ -502,6 +502,18 @@ class RobotModel:
             return np.zeros((0, 6)), np.zeros((0, 2)), empty, empty
         Q = self.theta_to_q(theta)
         pe, oe = pose_errors(self.fk(Q), T)
+        loose = np.flatnonzero((pe + oe > kernels.REFINE_ABOVE)
+                               & (pe + oe <= kernels.REFINE_BELOW))
+        if loose.size:
+            # Rows the reduction solves only loosely, to rounding in q (as the kernels do).
+            P, T_c = np.empty(12), np.ascontiguousarray(T, dtype=float)
+            kernels.flange_floats(self._kernel_params,
+                                  np.ascontiguousarray(self._flange_pose(T)), P)
+            for i in loose:
+                q = Q[i].copy()
+                pe[i], oe[i] = kernels.refine(self._kernel_params, P, T_c, q, pe[i], oe[i],
+                                              kernels.REFINE_MOVE)
+                Q[i] = q
         good = (pe <= self.tolerance) & (oe <= self.tolerance)
         Q, branches, pe, oe = Q[good], branches[good], pe[good], oe[good]
         # Keep the most accurate of each group of duplicates.

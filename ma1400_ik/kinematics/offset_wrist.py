@@ -635,8 +635,11 @@ def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=_PSI_POINTS
         roots += _dip_roots(F_finite, float(sv[i - 1]), float(sv[i + 1]))
     found = []
     for psi in roots:
-        f, (theta, radial) = F(psi, angles=True)
-        if math.isfinite(f) and abs(f) < 1e-9:
+        # A bisection can close on a psi where the search is undefined (F_finite reads NaN as
+        # 0): no angles there, and no solution.
+        f, angles = F(psi, angles=True)
+        if angles is not None and math.isfinite(f) and abs(f) < 1e-9:
+            theta, radial = angles
             elbow = 1.0 if math.sin(float(theta[2]) + geom.beta) >= 0.0 else -1.0
             found.append((theta, np.array([radial, elbow])))
     return found
