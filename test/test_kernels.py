@@ -229,6 +229,20 @@ def test_warm_up_returns_and_the_switch_is_named():
     assert kernels.main(['--bogus']) == 2
 
 
+def test_the_cache_is_named_by_the_whole_source(tmp_path):
+    # numba checks a cached kernel against its own file only: an edit of a kernel it calls,
+    # in another file, must still give a fresh cache.
+    source = os.path.dirname(os.path.abspath(kernels.__file__))
+    copy = tmp_path / 'kinematics'
+    shutil.copytree(source, copy, ignore=shutil.ignore_patterns('__pycache__'))
+    assert kernels.source_key(str(copy)) == kernels.source_key()
+    if kernels.JIT:
+        assert os.path.basename(kernels.CACHE_DIR) == 'kernels-' + kernels.source_key()
+    with open(copy / 'branch.py', 'a') as f:
+        f.write('\n# an edit\n')
+    assert kernels.source_key(str(copy)) != kernels.source_key()
+
+
 _CACHE_PROBE = textwrap.dedent("""
     import numba
     import numpy as np
@@ -293,7 +307,8 @@ def _check_read_only_cache(tmp_path):
     for r in runs:
         assert r.returncode == 0, r.stderr
     (dir1, hits1, misses1), (dir2, hits2, misses2) = [r.stdout.split() for r in runs]
-    expected = os.path.join(str(cache_home), 'ma1400_ik', 'numba')
+    expected = os.path.join(str(cache_home), 'ma1400_ik', 'numba',
+                            'kernels-' + kernels.source_key())
     assert dir1 == dir2 == expected
     assert (int(hits1), int(misses1)) == (0, 1)          # compiled and written to the cache
     assert (int(hits2), int(misses2)) == (1, 0)          # loaded from it

@@ -17,12 +17,16 @@ Names as in ``model`` and ``offset_wrist``: ``q`` joint values (rad), ``theta`` 
 (rad), ``T`` a tool pose in the base frame, shape (4, 4), metres, ``P`` the 12 floats
 (u, v, w, c0) of a flange pose (``branch.pose_floats``).
 
-Compilation is cached on disk: in the package's ``__pycache__`` when the package directory
-is writable, else in ``$NUMBA_CACHE_DIR`` (set here to ``$XDG_CACHE_HOME/ma1400_ik/numba``,
-default ``~/.cache/ma1400_ik/numba``, when the user has not set it). ``python -m
-ma1400_ik.kinematics --compile`` fills the cache ahead (``./run.sh setup`` runs it).
+Compilation is cached on disk, in :data:`CACHE_DIR`: a directory named by a hash of this
+package's source (:func:`source_key`) under ``$NUMBA_CACHE_DIR`` when the user sets it, else
+under the package's ``__pycache__`` when the package directory is writable, else under
+``$XDG_CACHE_HOME/ma1400_ik/numba`` (default ``~/.cache/ma1400_ik/numba``). numba checks a
+cached kernel against its own file only, not against the files of the kernels it calls; the
+hash makes any change of the source a fresh cache. ``python -m ma1400_ik.kinematics
+--compile`` fills the cache ahead (``./run.sh setup`` runs it).
 """
 
+import hashlib
 import math
 import os
 import sys
@@ -62,16 +66,35 @@ def user_cache_dir():
     return os.path.join(base, 'ma1400_ik', 'numba')
 
 
+def source_key(directory=None):
+    """
+    Hash the source of the kinematics package: 16 hex digits that name its kernels' cache.
+
+    :param directory: str or None: the package directory whose ``*.py`` are hashed (this
+        one's by default).
+    """
+    directory = directory or os.path.dirname(os.path.abspath(__file__))
+    digest = hashlib.sha256()
+    for name in sorted(os.listdir(directory)):
+        if name.endswith('.py'):
+            with open(os.path.join(directory, name), 'rb') as f:
+                digest.update(name.encode() + b'\0' + f.read() + b'\0')
+    return digest.hexdigest()[:16]
+
+
+#: Where numba caches the kernels (None when they are not compiled); see the module docstring.
+CACHE_DIR = None
 if JIT:
-    if not os.environ.get('NUMBA_CACHE_DIR') and not _package_dir_writable():
-        os.environ['NUMBA_CACHE_DIR'] = user_cache_dir()
     try:
         import numba
     except ImportError:          # numba is a pinned requirement; without it, no kernels
         JIT = ENABLED = False
     else:
-        if os.environ.get('NUMBA_CACHE_DIR'):
-            numba.config.CACHE_DIR = os.environ['NUMBA_CACHE_DIR']
+        _base = (os.environ.get('NUMBA_CACHE_DIR')
+                 or (os.path.join(os.path.dirname(os.path.abspath(__file__)), '__pycache__')
+                     if _package_dir_writable() else user_cache_dir()))
+        CACHE_DIR = os.path.join(_base, 'kernels-' + source_key())
+        numba.config.CACHE_DIR = CACHE_DIR
 
 
 def _kernel(fn):
@@ -330,6 +353,27 @@ def flange_floats(params, F, P):
 
 
 @_kernel
+def _dh_step(params, j, th, r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz):
+    """
+    Compose a frame (rotation r, origin p, in the DH base frame) with joint j's DH matrix.
+
+    A_j = Rz(th) Tz(d_j) Tx(a_j) Rx(alpha_j), th the DH angle: the columns of its rotation are
+    x = (ct, st, 0), y = (-st ca, ct ca, sa), z = (st sa, -ct sa, ca) and its translation is
+    (a ct, a st, d). :return: the 12 floats of the frame after joint j, as given.
+    """
+    a, d = params[_I_DH_A + j], params[_I_DH_D + j]
+    ca, sa = params[_I_DH_CA + j], params[_I_DH_SA + j]
+    ct, st = math.cos(th), math.sin(th)
+    yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
+    return (r00 * ct + r01 * st, r00 * yx + r01 * yy + r02 * sa, r00 * zx + r01 * zy + r02 * ca,
+            r10 * ct + r11 * st, r10 * yx + r11 * yy + r12 * sa, r10 * zx + r11 * zy + r12 * ca,
+            r20 * ct + r21 * st, r20 * yx + r21 * yy + r22 * sa, r20 * zx + r21 * zy + r22 * ca,
+            px + r00 * a * ct + r01 * a * st + r02 * d,
+            py + r10 * a * ct + r11 * a * st + r12 * d,
+            pz + r20 * a * ct + r21 * a * st + r22 * d)
+
+
+@_kernel
 def fk_residual(params, q, T):
     """
     Compute the FK residual of ``q`` (6,) against the tool pose ``T`` (4, 4).
@@ -341,19 +385,8 @@ def fk_residual(params, q, T):
     px = py = pz = 0.0
     for j in range(6):
         th = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
-        a, d = params[_I_DH_A + j], params[_I_DH_D + j]
-        ca, sa = params[_I_DH_CA + j], params[_I_DH_SA + j]
-        ct, st = math.cos(th), math.sin(th)
-        yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
-        px, py, pz = (px + r00 * a * ct + r01 * a * st + r02 * d,
-                      py + r10 * a * ct + r11 * a * st + r12 * d,
-                      pz + r20 * a * ct + r21 * a * st + r22 * d)
-        r00, r01, r02 = (r00 * ct + r01 * st, r00 * yx + r01 * yy + r02 * sa,
-                         r00 * zx + r01 * zy + r02 * ca)
-        r10, r11, r12 = (r10 * ct + r11 * st, r10 * yx + r11 * yy + r12 * sa,
-                         r10 * zx + r11 * zy + r12 * ca)
-        r20, r21, r22 = (r20 * ct + r21 * st, r20 * yx + r21 * yy + r22 * sa,
-                         r20 * zx + r21 * zy + r22 * ca)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = _dh_step(
+            params, j, th, r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz)
     if params[_I_PLAIN] == 0.0:
         # The tool pose: T_base_dh @ flange @ T_flange_tool.
         flat = np.array([r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz,
@@ -411,19 +444,8 @@ def _flange_error(params, q, P, J, e):
         J[0, j], J[1, j], J[2, j] = px, py, pz
         J[3, j], J[4, j], J[5, j] = r02, r12, r22
         th = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
-        a, d = params[_I_DH_A + j], params[_I_DH_D + j]
-        ca, sa = params[_I_DH_CA + j], params[_I_DH_SA + j]
-        ct, st = math.cos(th), math.sin(th)
-        yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
-        px, py, pz = (px + r00 * a * ct + r01 * a * st + r02 * d,
-                      py + r10 * a * ct + r11 * a * st + r12 * d,
-                      pz + r20 * a * ct + r21 * a * st + r22 * d)
-        r00, r01, r02 = (r00 * ct + r01 * st, r00 * yx + r01 * yy + r02 * sa,
-                         r00 * zx + r01 * zy + r02 * ca)
-        r10, r11, r12 = (r10 * ct + r11 * st, r10 * yx + r11 * yy + r12 * sa,
-                         r10 * zx + r11 * zy + r12 * ca)
-        r20, r21, r22 = (r20 * ct + r21 * st, r20 * yx + r21 * yy + r22 * sa,
-                         r20 * zx + r21 * zy + r22 * ca)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = _dh_step(
+            params, j, th, r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz)
     for j in range(6):
         ox, oy, oz = px - J[0, j], py - J[1, j], pz - J[2, j]
         zx, zy, zz = J[3, j], J[4, j], J[5, j]
@@ -759,9 +781,7 @@ def main(argv=None):
     t = time.perf_counter()
     for name in ('ma1400', 'wu2015'):
         warm_up(RobotModel.builtin(name))
-    cache = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
-        os.path.dirname(os.path.abspath(__file__)), '__pycache__')
     print('[kernels] numba kernels of %s compiled (or loaded from the cache) in %.1f s; '
           'cache: %s' % (os.path.dirname(os.path.abspath(__file__)), time.perf_counter() - t,
-                         cache))
+                         CACHE_DIR))
     return 0
