@@ -547,9 +547,12 @@ def refine(params, P, T, q, pe, oe, max_move):
             step *= 0.5
         if not new < err:
             break
+        # The trial's error and Jacobian are the next step's: kept, not computed again.
         for j in range(6):
-            q[j] = trial[j]
-        err = _flange_error(params, q, P, J, e)
+            q[j], e[j] = trial[j], e_trial[j]
+            for k in range(6):
+                J[j, k] = J_trial[j, k]
+        err = new
     p2, o2 = fk_residual(params, q, T)
     if p2 + o2 < pe + oe:
         return p2, o2
