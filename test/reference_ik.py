@@ -25,9 +25,11 @@ import numpy as np
 REFERENCE_FK = 1e-9
 #: Rows of the reference closer than this (rad, every joint) are one solution; so are rows
 #: within REFERENCE_MERGE whose connecting segment is a solution to REFERENCE_NOISE.
-REFERENCE_DUPLICATE = 1e-7
+REFERENCE_DUPLICATE = 1e-6
 REFERENCE_MERGE = 1e-4
 REFERENCE_NOISE = 1e-14
+#: A joint-space search's end point solves the pose to this (max abs entry), or is dropped.
+REFERENCE_CONVERGED = 1e-12
 #: Roots with an FK error (max abs entry) in this range are refined before the check.
 REFERENCE_REFINE = (1e-14, 1e-6)
 
@@ -80,6 +82,7 @@ class _Pose:
         self.a, self.d, self.alpha = model.dh.a, model.dh.d, model.dh.alpha
         self.u, self.v, self.w = T_flange[:3, 0], T_flange[:3, 1], T_flange[:3, 2]
         self.p = T_flange[:3, 3]
+        self.T = T_flange
 
     def x5(self, t6):
         return np.cos(t6)[:, None] * self.u - np.sin(t6)[:, None] * self.v
@@ -285,6 +288,112 @@ def _elbow_search(pose, n_boundary, n_elbow, width=3e-3):
     return found
 
 
+def _stretch_axis_search(pose, n, near=1e-2):
+    """
+    Full stretch with C on axis 1 at once: theta2, theta3 fixed there, theta1 on a grid.
+
+    C is then one of two points of axis 1. theta6 is where the pose's circle C(t6) passes
+    nearest (a grid and golden section); the coplanarity condition's roots in theta1 give
+    configurations within about that distance of the solutions, which a damped Gauss-Newton
+    (:func:`_converge`) takes to them. The partner of a close pair across the fold lies
+    along the Jacobian's least singular direction: seeds on both sides of it are converged
+    too.
+    """
+    a, d = pose.a, pose.d
+    reach = a[1] + np.hypot(a[2], d[3])
+    if reach <= abs(a[0]):
+        return []
+    found = []
+    t = np.linspace(-np.pi, np.pi, 3601)
+    for height in (np.sqrt(reach ** 2 - a[0] ** 2), -np.sqrt(reach ** 2 - a[0] ** 2)):
+        target = np.array([0.0, 0.0, d[0] + height])
+
+        def gap(t6):
+            return np.linalg.norm(pose.centre(np.atleast_1d(t6)) - target, axis=1)
+
+        i = int(np.argmin(gap(t)))
+        t6 = _golden_min(lambda x: gap(x)[0], t[i - 1], t[(i + 1) % len(t)])
+        if gap(t6)[0] > near:
+            continue
+        # radial = -a1 puts C on axis 1 for every theta1; inner = 0 is full stretch.
+        x = np.linspace(-np.pi, np.pi, n + 1)
+
+        def f_of(theta1):
+            th = _plane_arm(pose.model, theta1, np.full(theta1.shape, -a[0]),
+                            np.full(theta1.shape, height), np.zeros(theta1.shape))
+            return pose.condition(th, np.full(theta1.shape, t6))[0], th
+
+        for t1 in _roots_on_grid(f_of(x)[0], lambda y: f_of(np.array([y]))[0][0], x):
+            seed = np.array(pose.complete(f_of(np.array([t1]))[1][0], t6))
+            row = _converge(pose.model, pose.T, seed)
+            if not _converged(pose, row):
+                continue
+            found.append(row)
+            direction = np.linalg.svd(_jacobian(pose.model, pose.T, row))[2][-1]
+            for step in (3e-7, 3e-6, 3e-5, 3e-4, 3e-3, 3e-2):
+                for sign in (1.0, -1.0):
+                    other = _converge(pose.model, pose.T, row + sign * step * direction,
+                                      max_move=3.0 * step)
+                    if _converged(pose, other):
+                        found.append(other)
+    return found
+
+
+def _converged(pose, theta):
+    """
+    Tell whether a damped Gauss-Newton end point solves the pose to REFERENCE_CONVERGED.
+
+    One that stalls above it is a near miss (the pose just out of reach there).
+    """
+    return np.abs(pose.model.dh.fk(theta) - pose.T).max() <= REFERENCE_CONVERGED
+
+
+def _jacobian(model, T_flange, theta, h=1e-7):
+    """Central-difference Jacobian (12, 6) of the top three rows of FK(theta) - T_flange."""
+    probes = np.concatenate([theta + h * np.eye(6), theta - h * np.eye(6)])
+    D = (_dh_product(model, probes) - T_flange)[:, :3].reshape(12, 12)
+    return ((D[:6] - D[6:]) / (2.0 * h)).T
+
+
+def _converge(model, T_flange, theta, max_move=0.5, iterations=150):
+    """
+    Levenberg-Marquardt on the top three rows of FK(theta) - T_flange, from ``theta`` (6,).
+
+    Each damped step is tried at lengths 1, 0.3, 0.1 and 0.03; the damping starts at |e|^2
+    and is divided by 4 when one of them lowers the largest entry of the error, multiplied
+    by 8 otherwise. No angle moves further than ``max_move`` from the start.
+    :return: the best angles found.
+    """
+    def error(th):
+        return (_dh_product(model, th[None])[0] - T_flange)[:3].ravel()
+
+    start, best = theta.copy(), theta.copy()
+    e = error(best)
+    lam = float(e @ e)
+    for _ in range(iterations):
+        if not np.abs(e).max() > 0.0:
+            break
+        J = _jacobian(model, T_flange, best)
+        A = J.T @ J
+        if lam > 1e6 * np.trace(A):
+            break
+        try:
+            step = -np.linalg.solve(A + (lam + 1e-20 * np.trace(A)) * np.eye(6), J.T @ e)
+        except np.linalg.LinAlgError:          # J exactly singular and lam 0
+            lam = 8.0 * lam + 1e-30
+            continue
+        for length in (1.0, 0.3, 0.1, 0.03):
+            trial = best + length * step
+            e_trial = error(trial)
+            if (np.abs(trial - start).max() <= max_move
+                    and np.abs(e_trial).max() < np.abs(e).max()):
+                best, e, lam = trial, e_trial, lam / 4.0
+                break
+        else:
+            lam = 8.0 * lam + 1e-30
+    return best
+
+
 def reference_solutions(model, T_flange, n=40000, singular=False):
     """
     Every DH solution of a flange pose (no base/tool), by dense search.
@@ -300,6 +409,7 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
     if singular:
         found += _theta1_search(pose, n)
         found += _elbow_search(pose, 4096, 4000)
+        found += _stretch_axis_search(pose, 3600)
     rows, errors = [], []
     for theta in found:
         theta = np.array(theta)
@@ -358,13 +468,28 @@ def _refine(model, T_flange, theta, h=1e-6, iterations=40, max_move=1e-4):
     return best
 
 
+def same_solution(model, T_flange, r, s):
+    """
+    Tell whether DH rows ``r`` and ``s`` (6,) are one solution of the flange pose.
+
+    By the reference's own rule, :func:`_same_solution`.
+    """
+    def error(theta):
+        return np.abs(model.dh.fk(theta) - T_flange).max()
+
+    return _same_solution(model, T_flange, r, s, error(r), error(s))
+
+
 def _same_solution(model, T_flange, r, s, err_r, err_s):
     """
     Tell whether two reference rows are one solution.
 
     Closer than ``REFERENCE_DUPLICATE``, or within ``REFERENCE_MERGE`` with the straight
     segment between them solving the pose as well as they do (to ``REFERENCE_NOISE``): a
-    double root found twice. Two distinct roots have a residual bump between them.
+    double root found twice. Two distinct roots have a residual bump between them. Or, where
+    that segment leaves a curved valley of solutions, its midpoint taken back to the
+    solutions (:func:`_converge`) lands between the two, at least a quarter of the gap from
+    each: at two distinct roots it falls onto one of them or stays above the bound.
     """
     step = np.angle(np.exp(1j * (s - r)))
     gap = np.max(np.abs(step))
@@ -372,5 +497,13 @@ def _same_solution(model, T_flange, r, s, err_r, err_s):
         return True
     if gap > REFERENCE_MERGE:
         return False
+    bound = 2.0 * max(err_r, err_s) + REFERENCE_NOISE
     worst = max(np.abs(model.dh.fk(r + a * step) - T_flange).max() for a in (0.25, 0.5, 0.75))
-    return worst <= 2.0 * max(err_r, err_s) + REFERENCE_NOISE
+    if worst <= bound:
+        return True
+    # A curved valley of solutions to rounding (full stretch with C on axis 1 at once): the
+    # midpoint, taken back to the solutions, stays between the two rows.
+    mid = _converge(model, T_flange, r + 0.5 * step, max_move=0.5 * gap)
+    if np.abs(model.dh.fk(mid) - T_flange).max() > bound:
+        return False
+    return min(np.max(np.abs(np.angle(np.exp(1j * (mid - x))))) for x in (r, s)) >= 0.25 * gap

@@ -11,12 +11,12 @@ solution, every row FK-verified, and ``ik`` the solution nearest the seed.
 import math
 
 from conftest import FK_TOL, wrap
-from ma1400_ik.kinematics import RobotModel
+from ma1400_ik.kinematics import kernels, RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
 from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 import pytest
-from reference_ik import dh_matrix, reference_solutions
+from reference_ik import dh_matrix, reference_solutions, same_solution
 
 OFFSETS = (0.0, 1e-12, 1e-9, 1e-7, 1e-5)
 #: How closely a returned row must match a reference row or the source (rad). At a double
@@ -188,6 +188,26 @@ def near(S, q):
     return float(np.min(np.max(np.abs(wrap(S - q)), axis=1)))
 
 
+def matched(model, T, S, q):
+    """
+    Return the distance (rad) from q to the nearest row of S, or 0.0 for the same solution.
+
+    0.0 when a row further than SINGULAR_Q_TOL is still the same solution by the
+    reference's rule.
+
+    Full stretch with C on axis 1 at once pins the joints only to about 1e-5 rad along a
+    curve of solutions to rounding: two rows on it are one solution (``same_solution``).
+    """
+    d = near(S, q)
+    if d <= SINGULAR_Q_TOL or not math.isfinite(d):
+        return d
+    for s in S:
+        if (np.max(np.abs(wrap(s - q))) <= 1e-4
+                and same_solution(model, T, model.q_to_theta(s), model.q_to_theta(q))):
+            return 0.0
+    return d
+
+
 def closest_pair(S):
     gaps = [np.max(np.abs(wrap(S[i] - S[j]))) for i in range(len(S)) for j in range(i)]
     return min(gaps) if gaps else math.inf
@@ -207,12 +227,12 @@ def judge(model, theta, seed_offset=1e-4, rng=None, T=None):
     S = model.ik_all(T, within_limits=False)
     ref = model.theta_to_q(reference_solutions(model, T, singular=True))
     bad = []
-    if source and near(S, q) > SINGULAR_Q_TOL:
+    if source and matched(model, T, S, q) > SINGULAR_Q_TOL:
         bad.append('source missed (%.2g)' % near(S, q))
-    missed = [r for r in ref if near(S, r) > SINGULAR_Q_TOL]
+    missed = [r for r in ref if matched(model, T, S, r) > SINGULAR_Q_TOL]
     if missed:
         bad.append('%d of %d reference rows missed' % (len(missed), len(ref)))
-    extra = [s for s in S if near(ref, s) > SINGULAR_Q_TOL]
+    extra = [s for s in S if matched(model, T, ref, s) > SINGULAR_Q_TOL]
     if extra:
         bad.append('%d rows not in the reference' % len(extra))
     if len(S) != len(ref):
@@ -237,6 +257,10 @@ def judge(model, theta, seed_offset=1e-4, rng=None, T=None):
         wound = ref + 2.0 * math.pi * np.round((seed - ref) / (2.0 * math.pi))
         best = np.min(np.max(np.abs(wound - seed), axis=1)) if len(ref) else math.inf
         got = float(np.max(np.abs(r.q - seed)))
+        if got > best + SINGULAR_Q_TOL and len(ref):
+            nearest = wound[np.argmin(np.max(np.abs(wound - seed), axis=1))]
+            if matched(model, T, nearest[None], r.q) == 0.0:
+                continue                   # the same solution as the nearest, to rounding
         if got > best + SINGULAR_Q_TOL:
             bad.append('ik moved %.3g, nearest %.3g' % (got, best))
     return bad
@@ -486,12 +510,16 @@ def test_stretch_with_c_1e5_from_axis_is_exact_after_refinement(name):
     assert np.all(pe + oe < 1e-14)
 
 
-@pytest.mark.xfail(strict=True, reason='full stretch with C within 1e-9..1e-5 m of axis 1 at '
-                   'once (codimension 2): the theta1 search follows the elbow angle across '
-                   'the reach boundary, but there the plane condition and the reach meet '
-                   'too (1e-3 m now passes)')
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_stretch_and_axis_at_once(name):
+    """
+    Full stretch with C near axis 1 at once (codimension 2) is exact.
+
+    The reduction to theta6 alone missed the source of 2 of these 4 poses per arm (and
+    returned no row at all for one); the joint-space search from the double-singular
+    configurations (``kinematics.stretch_on_axis``) finds it, and the reference's own
+    search (``reference_ik._stretch_axis_search``) agrees.
+    """
     model = geometry(name)
     rng = np.random.default_rng(4)
     bad = []
@@ -500,3 +528,60 @@ def test_stretch_and_axis_at_once(name):
         assert centre_distance(model, theta) == pytest.approx(offset, abs=1e-14)
         bad += judge(model, theta)
     assert bad == []
+
+
+#: DH angles at full stretch (elbow 1e-9 rad) with C 1e-5 m from axis 1: ik_all returned no
+#: row at all (paper) or two rows the reference did not have (real; the reference had none).
+#: The source's partner across the fold lies 1.4e-6 (paper) and 1.9e-6 rad (real) away.
+STRETCH_AND_AXIS_NO_ROWS = {
+    'paper': [1.815505770232301, -1.6614182911632889, -1.3231149665460233, 2.9463921145413323,
+              2.6956522960000155, -2.025117209535365],
+    'real': [1.815505770232301, -1.6878304678497127, -1.267911457419925, 2.9463921145413323,
+             2.6956522960000155, -2.025117209535365],
+}
+
+
+@pytest.mark.parametrize('compiled', [True, False], ids=['kernels', 'numpy'])
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_stretch_and_axis_source_and_partner(monkeypatch, name, compiled):
+    model = geometry(name)
+    theta = np.array(STRETCH_AND_AXIS_NO_ROWS[name])
+    assert centre_distance(model, theta) == pytest.approx(1e-5, rel=1e-6)
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    monkeypatch.setattr(kernels, 'ENABLED', compiled)
+    S = model.ik_all(T, within_limits=False)
+    gaps = np.sort(np.max(np.abs(wrap(S - q)), axis=1))
+    assert gaps[0] < 1e-8
+    assert 1e-6 < gaps[1] < 3e-6
+    pe, oe = pose_errors(model.fk(S), T)
+    assert np.all(pe + oe < 1e-14)
+
+
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
+    """
+    Converge from 1e-5 rad off a solution 1e-9 rad from full stretch, where J is singular.
+
+    kernels.converge lands on the solution, exact to rounding; null_direction is J's null
+    vector there.
+    """
+    model = geometry(name)
+    rng = np.random.default_rng(8)
+    params = model._kernel_params
+    for _ in range(5):
+        theta = elbow_at(model, rng, 1e-9)
+        q = model.theta_to_q(theta)
+        T = np.ascontiguousarray(model.fk(q))
+        P = np.empty(12)
+        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
+        x = q + rng.uniform(-1e-5, 1e-5, 6)
+        pe, oe = kernels.converge(params, P, T, x, 0.5)
+        assert pe + oe < 1e-14
+        assert np.max(np.abs(x - q)) < 1e-6
+        n = np.empty(6)
+        kernels.null_direction(params, P, q, n)
+        J = jacobian(model, theta)[0] * model.joint_sign
+        smallest = np.linalg.svd(J)[2][-1]
+        assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
+        assert abs(n @ smallest) > 1.0 - 1e-9

@@ -38,8 +38,10 @@ from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _
                       _I_WARM_RADIUS, _kernel, _refine_within_limits, _warm_solve, all_finite,
                       arm_branch,
                       branch_angles, branch_value, CERTIFIED, fk_residual, flange_floats,
-                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, refine, REFINE_ABOVE,
+                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, one_curve, refine,
+                      REFINE_ABOVE,
                       REFINE_BELOW, REFINE_MOVE, TWO_PI, VERIFIED, warm_branch)
+from .stretch_on_axis import stretch_axis_rows
 from .warm import CERT_SLACK
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
@@ -2055,8 +2057,11 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
     theta = np.empty((_CAP_RAW, 6))
     raw_branch = np.empty((_CAP_RAW, 2))
     n = solve_all(params, P, theta, raw_branch)
-    if n <= 0:
+    if n < 0:
         return n
+    n = stretch_axis_rows(params, P, T, theta, raw_branch, n)
+    if n == 0:
+        return 0
     tol = params[_I_TOL]
     per_row = np.empty((3, n))
     res, vpe, voe = per_row[0], per_row[1], per_row[2]
@@ -2100,11 +2105,13 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
                 duplicate = True
                 break
             if d <= merge_radius:
-                # One solution when the midpoint is a solution too, to rounding.
+                # One solution when the midpoint is a solution too, to rounding: straight,
+                # or taken back onto a curve of solutions (kernels.one_curve).
                 for j in range(6):
                     mid[j] = Q[c, j] + 0.5 * _wrap(theta[ia, j] - Q[c, j])
                 pm, om = fk_residual(params, mid, T)
-                if pm + om <= 2.0 * max(res[ia], pe[c] + oe[c]) + merge_noise:
+                bound = 2.0 * max(res[ia], pe[c] + oe[c]) + merge_noise
+                if pm + om <= bound or one_curve(params, P, T, Q[c], theta[ia], d, bound):
                     duplicate = True
                     break
         if not duplicate:

@@ -469,6 +469,60 @@ def _flange_error(params, q, P, J, e):
 
 
 @_kernel
+def _normal_equations(J, e, A, g):
+    """Fill A = J^T J (6, 6) and g = J^T e (6,) of a Jacobian J (6, 6); return A's trace."""
+    scale = 0.0
+    for r in range(6):
+        g[r] = 0.0
+        for k in range(6):
+            g[r] += J[k, r] * e[k]
+        for c in range(6):
+            s = 0.0
+            for k in range(6):
+                s += J[k, r] * J[k, c]
+            A[r, c] = s
+        scale += A[r, r]
+    return scale
+
+
+@_kernel
+def _cholesky(A, mu):
+    """
+    Factor A + mu I = L L^T in place: A (6, 6) symmetric, its lower triangle becomes L.
+
+    :return: False when A + mu I is not positive definite (A is then left half-done).
+    """
+    for c in range(6):
+        d = A[c, c] + mu
+        for k in range(c):
+            d -= A[c, k] * A[c, k]
+        if not d > 0.0:
+            return False
+        A[c, c] = math.sqrt(d)
+        for r in range(c + 1, 6):
+            s = A[r, c]
+            for k in range(c):
+                s -= A[r, k] * A[c, k]
+            A[r, c] = s / A[c, c]
+    return True
+
+
+@_kernel
+def _cholesky_solve(L, b):
+    """Solve L L^T x = b in place (b (6,)), with L from :func:`_cholesky`."""
+    for r in range(6):
+        s = b[r]
+        for k in range(r):
+            s -= L[r, k] * b[k]
+        b[r] = s / L[r, r]
+    for r in range(5, -1, -1):
+        s = b[r]
+        for k in range(r + 1, 6):
+            s -= L[k, r] * b[k]
+        b[r] = s / L[r, r]
+
+
+@_kernel
 def refine(params, P, T, q, pe, oe, max_move):
     """
     Refine a verified solution ``q`` (6,) of tool pose T in joint space; return its residual.
@@ -495,45 +549,10 @@ def refine(params, P, T, q, pe, oe, max_move):
     for _ in range(_REFINE_ITERATIONS):
         if err == 0.0:
             break
-        scale = 0.0
-        for r in range(6):
-            g[r] = 0.0
-            for k in range(6):
-                g[r] += J[k, r] * e[k]
-            for c in range(6):
-                s = 0.0
-                for k in range(6):
-                    s += J[k, r] * J[k, c]
-                A[r, c] = s
-            scale += A[r, r]
-        mu = 1e-24 * scale + 1e-300
-        # Cholesky A + mu I = L L^T in place (lower triangle), then the two solves into g.
-        ok = True
-        for c in range(6):
-            d = A[c, c] + mu
-            for k in range(c):
-                d -= A[c, k] * A[c, k]
-            if not d > 0.0:
-                ok = False
-                break
-            A[c, c] = math.sqrt(d)
-            for r in range(c + 1, 6):
-                s = A[r, c]
-                for k in range(c):
-                    s -= A[r, k] * A[c, k]
-                A[r, c] = s / A[c, c]
-        if not ok:
+        scale = _normal_equations(J, e, A, g)
+        if not _cholesky(A, 1e-24 * scale + 1e-300):
             break
-        for r in range(6):
-            s = g[r]
-            for k in range(r):
-                s -= A[r, k] * g[k]
-            g[r] = s / A[r, r]
-        for r in range(5, -1, -1):
-            s = g[r]
-            for k in range(r + 1, 6):
-                s -= A[k, r] * g[k]
-            g[r] = s / A[r, r]
+        _cholesky_solve(A, g)
         new, step = math.inf, 1.0
         for _ in range(5):
             far = False
@@ -559,6 +578,129 @@ def refine(params, P, T, q, pe, oe, max_move):
     for j in range(6):
         q[j] = start[j]
     return pe, oe
+
+
+#: :func:`converge`: at most this many Levenberg-Marquardt trials, and the damping (in units
+#: of |J|^2) above which it stops.
+_CONVERGE_TRIALS, _CONVERGE_MAX_DAMPING = 120, 1e6
+#: :func:`converge` stops at a failed trial once |e| (m + rad) is this low: rounding.
+_CONVERGE_FLOOR = 1e-15
+
+
+@_kernel
+def converge(params, P, T, q, max_move):
+    """
+    Take a seed ``q`` (6,) near a solution of tool pose T to it; return its residual.
+
+    For seeds 1e-6 to 1e-1 rad from a solution near a singularity of J, where
+    :func:`refine`'s Gauss-Newton steps overshoot. Levenberg-Marquardt on the flange pose
+    error against ``P``: each trial solves (J^T J + (mu + lam) I) dq = J^T e (mu as in
+    :func:`refine`) and tries dq, dq / 4, dq / 16 and dq / 64 (in a curved valley the full
+    step can leave it); lam starts at |e|^2, is divided by 3 after a step that lowers |e|
+    and multiplied by 10 when none does, or each would move a joint more than ``max_move``
+    (rad) from the seed. It stops when |e| is 0, when a trial fails below
+    ``_CONVERGE_FLOOR`` or when lam exceeds ``_CONVERGE_MAX_DAMPING`` |J|^2.
+
+    :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
+    """
+    mats = np.empty((3, 6, 6))                  # one allocation: J, J^T J, a trial's J
+    J, A, J_trial = mats[0], mats[1], mats[2]
+    vecs = np.empty((5, 6))
+    start, e, g, trial, e_trial = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
+    for j in range(6):
+        start[j] = q[j]
+    err = _flange_error(params, q, P, J, e)
+    lam = err * err
+    for _ in range(_CONVERGE_TRIALS):
+        if err == 0.0:
+            break
+        scale = _normal_equations(J, e, A, g)
+        if lam > _CONVERGE_MAX_DAMPING * scale:
+            break
+        accepted = False
+        if _cholesky(A, 1e-24 * scale + 1e-300 + lam):
+            _cholesky_solve(A, g)
+            step = 1.0
+            for _ in range(4):
+                far = False
+                for j in range(6):
+                    trial[j] = q[j] + step * g[j]
+                    far = far or not abs(trial[j] - start[j]) <= max_move
+                if not far:
+                    new = _flange_error(params, trial, P, J_trial, e_trial)
+                    if new < err:
+                        accepted = True
+                        for j in range(6):
+                            q[j], e[j] = trial[j], e_trial[j]
+                            for k in range(6):
+                                J[j, k] = J_trial[j, k]
+                        err = new
+                        lam /= 3.0
+                        break
+                step *= 0.25
+        if not accepted:
+            if err <= _CONVERGE_FLOOR:
+                break
+            lam = 10.0 * lam + 1e-30 * scale
+    return fk_residual(params, q, T)
+
+
+@_kernel
+def one_curve(params, P, T, a, b, gap, bound):
+    """
+    Tell whether rows ``a`` and ``b`` (6,), ``gap`` (rad) apart, are one solution of T.
+
+    Near a degenerate double root (full stretch with C on axis 1 at once) a pose exact to
+    rounding pins the joints only to about 1e-5 rad, along a curved valley of rounding-level
+    residual that the straight midpoint of two rows leaves. The midpoint is taken back to
+    the solutions by :func:`converge`, moving at most half the gap: the rows are one
+    solution when it lands at a residual within ``bound`` (m + rad), at least a quarter of
+    the gap from each. Between two distinct roots it falls onto one of them, or stays
+    between them at a residual above ``bound``.
+    """
+    mid = np.empty(6)
+    for j in range(6):
+        x = b[j] - a[j]
+        mid[j] = a[j] + 0.5 * (math.pi - (math.pi - x) % TWO_PI)
+    pm, om = converge(params, P, T, mid, 0.5 * gap)
+    if not pm + om <= bound:
+        return False
+    da = db = 0.0
+    for j in range(6):
+        x, y = mid[j] - a[j], mid[j] - b[j]
+        da = max(da, abs(math.pi - (math.pi - x) % TWO_PI))
+        db = max(db, abs(math.pi - (math.pi - y) % TWO_PI))
+    return da >= 0.25 * gap and db >= 0.25 * gap
+
+
+@_kernel
+def null_direction(params, P, q, n):
+    """
+    Fill ``n`` (6,) with the unit joint direction that moves the flange least at ``q``.
+
+    The eigenvector of J^T J's smallest eigenvalue, by four steps of inverse iteration
+    (J from :func:`_flange_error`): near a fold of the arm (the elbow at full stretch) it
+    points from one solution of a close pair to the other.
+    """
+    mats = np.empty((2, 6, 6))
+    J, A = mats[0], mats[1]
+    e, g = np.empty(6), np.empty(6)
+    _flange_error(params, q, P, J, e)
+    scale = _normal_equations(J, e, A, g)
+    if not _cholesky(A, 1e-24 * scale + 1e-300):
+        for j in range(6):
+            n[j] = 0.0
+        return
+    for j in range(6):
+        n[j] = 1.0
+    for _ in range(4):
+        _cholesky_solve(A, n)
+        norm = 0.0
+        for j in range(6):
+            norm += n[j] * n[j]
+        norm = math.sqrt(norm)
+        for j in range(6):
+            n[j] /= norm
 
 
 @_kernel
@@ -768,6 +910,9 @@ def warm_up(model=None):
     branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
     # As the numpy enumeration calls it (kernels hand it a pose they do not handle).
     refine(model._kernel_params, P, np.ascontiguousarray(T), q + 1e-6, 1.0, 1.0, REFINE_MOVE)
+    from .stretch_on_axis import MAX_ROWS, stretch_axis_rows
+    stretch_axis_rows(model._kernel_params, P, np.ascontiguousarray(T), np.empty((MAX_ROWS, 6)),
+                      np.empty((MAX_ROWS, 2)), 0)
     return time.perf_counter() - t
 
 

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from . import branch, enumeration, kernels, offset_wrist, paper, warm
+from . import branch, enumeration, kernels, offset_wrist, paper, stretch_on_axis, warm
 from .config import parameters_from_yaml
 from .dh import DHTable
 from .parameters import check_value, DEFAULTS, PARAMETERS, validate_parameters
@@ -26,8 +26,10 @@ TWO_PI = 2.0 * math.pi
 #: Default FK acceptance: a solution is returned only when its residual is below this,
 #: in metres (position) and in radians (orientation).
 DEFAULT_TOLERANCE = PARAMETERS['solver.tolerance'].default
-#: Two solutions closer than this (rad, every joint) are the same solution.
-DUPLICATE_TOLERANCE = 1e-7
+#: Two solutions closer than this (rad, every joint) are the same solution: a thousandth of
+#: a millimetre at a metre's reach, far below any arm's repeatability (the MA1400's is
+#: +-0.08 mm). Near a double root a pose exact to rounding pins the joints no better.
+DUPLICATE_TOLERANCE = 1e-6
 #: Rows up to this far apart (rad) are also one solution when the midpoint between them
 #: solves the pose as well as they do, to within MERGE_NOISE (m + rad): see
 #: _verified_solutions. This ties the deduplication to the conditioning at the root.
@@ -496,7 +498,16 @@ class RobotModel:
 
     def _verified_solutions_python(self, T):
         """:meth:`_verified_solutions` by ``offset_wrist.solve_all`` (every pose)."""
+        P, T_c = np.empty(12), np.ascontiguousarray(T, dtype=float)
+        kernels.flange_floats(self._kernel_params, np.ascontiguousarray(self._flange_pose(T)), P)
         theta, branches = offset_wrist.solve_all(self.geometry, self._flange_pose(T))
+        # With the joint-space search's rows at full stretch with C on axis 1 at once.
+        extra = np.empty((stretch_on_axis.MAX_ROWS, 6))
+        extra_branch = np.empty((stretch_on_axis.MAX_ROWS, 2))
+        k = stretch_on_axis.stretch_axis_rows(self._kernel_params, P, T_c, extra, extra_branch, 0)
+        if k:
+            theta = np.concatenate([theta.reshape(-1, 6), extra[:k]])
+            branches = np.concatenate([branches.reshape(-1, 2), extra_branch[:k]])
         if theta.shape[0] == 0:
             empty = np.zeros(0)
             return np.zeros((0, 6)), np.zeros((0, 2)), empty, empty
@@ -504,16 +515,12 @@ class RobotModel:
         pe, oe = pose_errors(self.fk(Q), T)
         loose = np.flatnonzero((pe + oe > kernels.REFINE_ABOVE)
                                & (pe + oe <= kernels.REFINE_BELOW))
-        if loose.size:
-            # Rows the reduction solves only loosely, to rounding in q (as the kernels do).
-            P, T_c = np.empty(12), np.ascontiguousarray(T, dtype=float)
-            kernels.flange_floats(self._kernel_params,
-                                  np.ascontiguousarray(self._flange_pose(T)), P)
-            for i in loose:
-                q = Q[i].copy()
-                pe[i], oe[i] = kernels.refine(self._kernel_params, P, T_c, q, pe[i], oe[i],
-                                              kernels.REFINE_MOVE)
-                Q[i] = q
+        # Rows the reduction solves only loosely, to rounding in q (as the kernels do).
+        for i in loose:
+            q = Q[i].copy()
+            pe[i], oe[i] = kernels.refine(self._kernel_params, P, T_c, q, pe[i], oe[i],
+                                          kernels.REFINE_MOVE)
+            Q[i] = q
         good = (pe <= self.tolerance) & (oe <= self.tolerance)
         Q, branches, pe, oe = Q[good], branches[good], pe[good], oe[good]
         # Keep the most accurate of each group of duplicates.
@@ -530,7 +537,12 @@ class RobotModel:
             mid = Q[j] + 0.5 * _wrap(Q[i] - Q[j])
             pm, om = pose_errors(self.fk(mid), T)
             res = pe + oe
-            same = pm + om <= 2.0 * np.maximum(res[i], res[j]) + MERGE_NOISE
+            bound = 2.0 * np.maximum(res[i], res[j]) + MERGE_NOISE
+            same = pm + om <= bound
+            for k in np.flatnonzero(~same):
+                # Or on one curve of solutions that the straight midpoint leaves.
+                same[k] = kernels.one_curve(self._kernel_params, P, T_c, Q[j[k]], Q[i[k]],
+                                            dist[i[k], j[k]], bound[k])
             near[i[same], j[same]] = True
         duplicate = np.zeros(Q.shape[0], dtype=bool)
         for a in range(Q.shape[0]):      # most accurate first: a row goes if a kept one is near

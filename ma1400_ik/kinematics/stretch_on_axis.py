@@ -1,0 +1,166 @@
+"""
+Solutions at full stretch with C on axis 1 at once, by a joint-space search (numba kernel).
+
+There the reduction to theta6 is singular twice over: C on axis 1 leaves theta1 undefined
+by C, and full stretch makes the two elbows meet at the reach boundary. The arm itself is
+singular only once (J loses the elbow direction; with the offset wrist, C on axis 1 is no
+singularity of J), so its solutions there are found in joint space instead:
+
+1. Full stretch with C on axis 1 puts C at one of two points of the axis, and fixes
+   theta2 and theta3. Where the circle C(theta6) of the pose passes within ``NEAR`` of one,
+   its nearest theta6 fixes x5, z4 and theta5's axis; theta1 is then a root of
+   z3(theta1) . z4 = cos(alpha4), and theta4, theta5 follow from the frames. This gives up
+   to four exact double-singular configurations near the solutions.
+2. Each is taken to a solution by Levenberg-Marquardt (``kernels.converge``); the partner
+   of a close pair across the fold lies along J's null direction, so seeds
+   ``PARTNER_STEPS`` away from the solution on both sides of that direction are converged
+   too.
+
+Every row is returned unverified: ``enumeration.verified_solutions`` and the numpy
+enumeration FK-check and merge them with the reduction's rows.
+"""
+
+import math
+
+import numpy as np
+
+from .kernels import (_dh_step, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA, _I_L,
+                      _I_SHIFT, _I_SIGN, _I_TOL, _kernel, arm_branch, converge,
+                      null_direction)
+
+#: C's circle within this (m) of a stretch-on-axis point of C: search there. At 1e-3 m and
+#: beyond the reduction alone is exact (the singular families' tests).
+NEAR = 5e-3
+#: How far a double-singular seed may move (rad) on its way to a solution.
+SEED_MOVE = 0.5
+#: Distances (rad) along J's null direction, each side of a solution, of the partner seeds.
+PARTNER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
+#: Rows one pose can add: 4 seeds, each with its partner seeds.
+MAX_ROWS = 4 * (1 + 2 * len(PARTNER_STEPS))
+#: Two rows of this search closer than this (rad, every joint) are kept once.
+_SAME = 1e-9
+#: A Levenberg-Marquardt end point solves the pose to this (m and rad), or is dropped: one
+#: that stalls above it is a near miss (the pose just out of reach there), not a solution.
+CONVERGED = 1e-12
+
+
+@_kernel
+def _seeds(params, P, out):
+    """
+    Fill ``out`` (4, 6) with the stretch-on-axis configurations nearest pose floats ``P``.
+
+    :return: how many (DH angles, rad).
+    """
+    a1, R = params[_I_A1], params[_I_A2] + params[_I_L]
+    h2 = R * R - a1 * a1
+    if not h2 > 0.0:
+        return 0
+    a5 = params[_I_A5]
+    ux, uy, uz, vx, vy, vz = P[0], P[1], P[2], P[3], P[4], P[5]
+    wx, wy, wz = P[6], P[7], P[8]
+    t3 = -params[_I_BETA]
+    k = 0
+    for side in (1.0, -1.0):
+        t2 = math.atan2(side * math.sqrt(h2), -a1)
+        # The frames at theta1 = 0 (C is on axis 1 for every theta1); C is frame 4's origin.
+        r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        for j, th in ((0, 0.0), (1, t2), (2, t3)):
+            r = _dh_step(params, j, th, *r)
+        W = (r[2], r[5], r[8])                             # z3 at theta1 = 0
+        r = _dh_step(params, 3, 0.0, *r)
+        Cx, Cy, Cz = r[9], r[10], r[11]
+        # C(t6) = c0 - a5 x5(t6), x5 = cos t6 u - sin t6 v: the nearest point of the circle.
+        dx, dy, dz = Cx - P[9], Cy - P[10], Cz - P[11]
+        t6 = math.atan2(dx * vx + dy * vy + dz * vz, -(dx * ux + dy * uy + dz * uz))
+        ct, st = math.cos(t6), math.sin(t6)
+        x5x, x5y, x5z = ct * ux - st * vx, ct * uy - st * vy, ct * uz - st * vz
+        gap = math.sqrt((P[9] - a5 * x5x - Cx) ** 2 + (P[10] - a5 * x5y - Cy) ** 2
+                        + (P[11] - a5 * x5z - Cz) ** 2)
+        if not gap <= NEAR:
+            continue
+        z4x, z4y, z4z = x5y * wz - x5z * wy, x5z * wx - x5x * wz, x5x * wy - x5y * wx
+        # z3(theta1) = Rz(theta1) W: A cos theta1 + B sin theta1 = cos(alpha4) - W_z z4_z.
+        A = W[0] * z4x + W[1] * z4y
+        B = W[0] * z4y - W[1] * z4x
+        rho = math.hypot(A, B)
+        if not rho > 0.0:
+            continue
+        ratio = max(-1.0, min(1.0, (params[_I_DH_CA + 3] - W[2] * z4z) / rho))
+        centre, half = math.atan2(B, A), math.acos(ratio)
+        for t1 in (centre + half, centre - half):
+            r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+            for j, th in ((0, t1), (1, t2), (2, t3)):
+                r = _dh_step(params, j, th, *r)
+            # z4 in frame 3 is (sin a4 sin t4, -sin a4 cos t4, cos a4).
+            v0 = r[0] * z4x + r[3] * z4y + r[6] * z4z
+            v1 = r[1] * z4x + r[4] * z4y + r[7] * z4z
+            sa4 = params[_I_DH_SA + 3]
+            t4 = math.atan2(v0 * sa4, -v1 * sa4)
+            r = _dh_step(params, 3, t4, *r)
+            # x5 = cos t5 x4 + sin t5 y4.
+            t5 = math.atan2(r[1] * x5x + r[4] * x5y + r[7] * x5z,
+                            r[0] * x5x + r[3] * x5y + r[6] * x5z)
+            out[k, 0], out[k, 1], out[k, 2] = t1, t2, t3
+            out[k, 3], out[k, 4], out[k, 5] = t4, t5, t6
+            k += 1
+    return k
+
+
+@_kernel
+def _add(params, q, tol, pe, oe, theta, branch, n, first):
+    """
+    Append q's DH angles to theta at row n when q solves to ``tol`` and is new.
+
+    New: no row from ``first`` on within ``_SAME``. :return: the new row count.
+    """
+    if not (pe <= tol and oe <= tol) or n >= theta.shape[0]:
+        return n
+    for i in range(first, n):
+        d = 0.0
+        for j in range(6):
+            x = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j] - theta[i, j]
+            d = max(d, abs((x + math.pi) % (2.0 * math.pi) - math.pi))
+        if d <= _SAME:
+            return n
+    for j in range(6):
+        theta[n, j] = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
+    branch[n, 0], branch[n, 1] = arm_branch(params, theta[n, 1], theta[n, 2])
+    return n + 1
+
+
+@_kernel
+def stretch_axis_rows(params, P, T, theta, branch, n):
+    """
+    Append the solutions near full stretch with C on axis 1 to rows ``n``.. of ``theta``.
+
+    :param P: ndarray (12,), the flange pose floats of tool pose ``T`` (4, 4).
+    :param theta: ndarray (M, 6), DH angles (rad), and ``branch`` (M, 2) their (shoulder,
+        elbow) signs: rows from n on are written while they fit.
+    :return: the new row count (n when the pose is not near such a configuration).
+    """
+    buf = np.empty((4, 6))
+    m = _seeds(params, P, buf)
+    if m == 0:
+        return n
+    tol = min(params[_I_TOL], CONVERGED)
+    vecs = np.empty((3, 6))
+    q, base, direction = vecs[0], vecs[1], vecs[2]
+    first = n
+    for s in range(m):
+        for j in range(6):
+            x = params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j])
+            q[j] = (x + math.pi) % (2.0 * math.pi) - math.pi
+        pe, oe = converge(params, P, T, q, SEED_MOVE)
+        if not (pe <= tol and oe <= tol):
+            continue
+        n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+        for j in range(6):
+            base[j] = q[j]
+        null_direction(params, P, base, direction)
+        for step in PARTNER_STEPS:
+            for sign in (1.0, -1.0):
+                for j in range(6):
+                    q[j] = base[j] + sign * step * direction[j]
+                pe, oe = converge(params, P, T, q, 2.0 * step)
+                n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+    return n
