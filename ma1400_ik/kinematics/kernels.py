@@ -523,6 +523,57 @@ def _cholesky_solve(L, b):
 
 
 @_kernel
+def _workspace(params, P, q):
+    """
+    Allocate a joint-space solve's arrays and evaluate its start ``q`` (6,).
+
+    :return: (J, A, J_trial) (6, 6), (start (a copy of q), e, g, trial, e_trial) (6,), |e|:
+        ``J`` and ``e`` are q's (:func:`_flange_error`).
+    """
+    mats = np.empty((3, 6, 6))                  # one allocation: J, J^T J, a trial's J
+    J, A, J_trial = mats[0], mats[1], mats[2]
+    vecs = np.empty((5, 6))
+    start, e, g, trial, e_trial = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
+    for j in range(6):
+        start[j] = q[j]
+    err = _flange_error(params, q, P, J, e)
+    return J, A, J_trial, start, e, g, trial, e_trial, err
+
+
+@_kernel
+def _line_search(params, P, q, g, err, start, max_move, tries, shrink, trial, J_trial,
+                 e_trial):
+    """
+    Try q + g, then steps ``shrink`` times shorter, ``tries`` in all, for a lower |e|.
+
+    A step that would move a joint more than ``max_move`` from ``start`` is not tried.
+    :return: the first error below ``err``, with ``trial`` (6,) and its ``J_trial``,
+        ``e_trial`` filled (:func:`_flange_error`); math.inf when none is.
+    """
+    step = 1.0
+    for _ in range(tries):
+        far = False
+        for j in range(6):
+            trial[j] = q[j] + step * g[j]
+            far = far or not abs(trial[j] - start[j]) <= max_move
+        if not far:
+            new = _flange_error(params, trial, P, J_trial, e_trial)
+            if new < err:
+                return new
+        step *= shrink
+    return math.inf
+
+
+@_kernel
+def _take(q, e, J, trial, e_trial, J_trial):
+    """Make an accepted trial the current point, with its error and Jacobian (not recomputed)."""
+    for j in range(6):
+        q[j], e[j] = trial[j], e_trial[j]
+        for k in range(6):
+            J[j, k] = J_trial[j, k]
+
+
+@_kernel
 def refine(params, P, T, q, pe, oe, max_move):
     """
     Refine a verified solution ``q`` (6,) of tool pose T in joint space; return its residual.
@@ -539,13 +590,7 @@ def refine(params, P, T, q, pe, oe, max_move):
 
     :return: (pe, oe) of q as left (m, rad).
     """
-    mats = np.empty((3, 6, 6))                  # one allocation: J, J^T J, a trial's J
-    J, A, J_trial = mats[0], mats[1], mats[2]
-    vecs = np.empty((5, 6))
-    start, e, g, trial, e_trial = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
-    for j in range(6):
-        start[j] = q[j]
-    err = _flange_error(params, q, P, J, e)
+    J, A, J_trial, start, e, g, trial, e_trial, err = _workspace(params, P, q)
     for _ in range(_REFINE_ITERATIONS):
         if err == 0.0:
             break
@@ -553,24 +598,11 @@ def refine(params, P, T, q, pe, oe, max_move):
         if not _cholesky(A, 1e-24 * scale + 1e-300):
             break
         _cholesky_solve(A, g)
-        new, step = math.inf, 1.0
-        for _ in range(5):
-            far = False
-            for j in range(6):
-                trial[j] = q[j] + step * g[j]
-                far = far or not abs(trial[j] - start[j]) <= max_move
-            if not far:
-                new = _flange_error(params, trial, P, J_trial, e_trial)
-                if new < err:
-                    break
-            step *= 0.5
+        new = _line_search(params, P, q, g, err, start, max_move, 5, 0.5, trial, J_trial,
+                           e_trial)
         if not new < err:
             break
-        # The trial's error and Jacobian are the next step's: kept, not computed again.
-        for j in range(6):
-            q[j], e[j] = trial[j], e_trial[j]
-            for k in range(6):
-                J[j, k] = J_trial[j, k]
+        _take(q, e, J, trial, e_trial, J_trial)
         err = new
     p2, o2 = fk_residual(params, q, T)
     if p2 + o2 < pe + oe:
@@ -603,13 +635,7 @@ def converge(params, P, T, q, max_move):
 
     :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
     """
-    mats = np.empty((3, 6, 6))                  # one allocation: J, J^T J, a trial's J
-    J, A, J_trial = mats[0], mats[1], mats[2]
-    vecs = np.empty((5, 6))
-    start, e, g, trial, e_trial = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
-    for j in range(6):
-        start[j] = q[j]
-    err = _flange_error(params, q, P, J, e)
+    J, A, J_trial, start, e, g, trial, e_trial, err = _workspace(params, P, q)
     lam = err * err
     for _ in range(_CONVERGE_TRIALS):
         if err == 0.0:
@@ -620,24 +646,13 @@ def converge(params, P, T, q, max_move):
         accepted = False
         if _cholesky(A, 1e-24 * scale + 1e-300 + lam):
             _cholesky_solve(A, g)
-            step = 1.0
-            for _ in range(4):
-                far = False
-                for j in range(6):
-                    trial[j] = q[j] + step * g[j]
-                    far = far or not abs(trial[j] - start[j]) <= max_move
-                if not far:
-                    new = _flange_error(params, trial, P, J_trial, e_trial)
-                    if new < err:
-                        accepted = True
-                        for j in range(6):
-                            q[j], e[j] = trial[j], e_trial[j]
-                            for k in range(6):
-                                J[j, k] = J_trial[j, k]
-                        err = new
-                        lam /= 3.0
-                        break
-                step *= 0.25
+            new = _line_search(params, P, q, g, err, start, max_move, 4, 0.25, trial, J_trial,
+                               e_trial)
+            if new < err:
+                accepted = True
+                _take(q, e, J, trial, e_trial, J_trial)
+                err = new
+                lam /= 3.0
         if not accepted:
             if err <= _CONVERGE_FLOOR:
                 break
