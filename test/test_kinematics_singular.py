@@ -530,6 +530,34 @@ def test_stretch_and_axis_at_once(name):
     assert bad == []
 
 
+#: Defective poses of test_stretch_and_axis_family (of 20 per arm), as measured; without the
+#: joint-space search, 12 and 12. All are at C within 1e-7 m of axis 1 with the elbow at or
+#: 1e-7 rad past full stretch: the pose pins the joints there only to about 1e-5 rad, along
+#: a curved valley of solutions to rounding, and ik_all and the reference keep different
+#: representatives of it (rows the other calls a different solution, or one more row).
+STRETCH_AND_AXIS_DEFECTS = {'paper': 3, 'real': 4}
+
+
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_stretch_and_axis_family(name):
+    """
+    Judge full stretch with C near axis 1 at once, over the family's offsets.
+
+    C 0, 1e-12, 1e-9, 1e-7 and 1e-5 m from the axis, with the elbow 0, 1e-9, -1e-7 and
+    1e-5 rad from full stretch.
+    """
+    model = geometry(name)
+    rng = np.random.default_rng(12)
+    defects = {}
+    for offset in OFFSETS:
+        for phi in (0.0, 1e-9, -1e-7, 1e-5):
+            theta = stretch_on_axis(model, rng, offset * rng.choice([-1.0, 1.0]), phi)
+            bad = judge(model, theta)
+            if bad:
+                defects[(offset, phi)] = bad
+    assert len(defects) <= STRETCH_AND_AXIS_DEFECTS[name], defects
+
+
 #: DH angles at full stretch (elbow 1e-9 rad) with C 1e-5 m from axis 1: ik_all returned no
 #: row at all (paper) or two rows the reference did not have (real; the reference had none).
 #: The source's partner across the fold lies 1.4e-6 (paper) and 1.9e-6 rad (real) away.

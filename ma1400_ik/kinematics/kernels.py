@@ -614,9 +614,11 @@ def refine(params, P, T, q, pe, oe, max_move):
 
 #: :func:`converge`: at most this many Levenberg-Marquardt trials, and the damping (in units
 #: of |J|^2) above which it stops.
-_CONVERGE_TRIALS, _CONVERGE_MAX_DAMPING = 120, 1e6
+_CONVERGE_TRIALS, _CONVERGE_MAX_DAMPING = 300, 1e6
 #: :func:`converge` stops at a failed trial once |e| (m + rad) is this low: rounding.
 _CONVERGE_FLOOR = 1e-15
+#: :func:`converge` restarts its damping at most this many times after it stalls.
+_CONVERGE_RESTARTS = 3
 
 
 @_kernel
@@ -630,19 +632,25 @@ def converge(params, P, T, q, max_move):
     :func:`refine`) and tries dq, dq / 4, dq / 16 and dq / 64 (in a curved valley the full
     step can leave it); lam starts at |e|^2, is divided by 3 after a step that lowers |e|
     and multiplied by 10 when none does, or each would move a joint more than ``max_move``
-    (rad) from the seed. It stops when |e| is 0, when a trial fails below
-    ``_CONVERGE_FLOOR`` or when lam exceeds ``_CONVERGE_MAX_DAMPING`` |J|^2.
+    (rad) from the seed. When lam exceeds ``_CONVERGE_MAX_DAMPING`` |J|^2 (stalled in a
+    curved valley) it starts again from lam = |e|^2, up to ``_CONVERGE_RESTARTS`` times and
+    only while the last start lowered |e|. It stops when |e| is 0, when a trial fails below
+    ``_CONVERGE_FLOOR``, or after ``_CONVERGE_TRIALS`` trials.
 
     :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
     """
     J, A, J_trial, start, e, g, trial, e_trial, err = _workspace(params, P, q)
     lam = err * err
+    restarts, before = 0, err
     for _ in range(_CONVERGE_TRIALS):
         if err == 0.0:
             break
         scale = _normal_equations(J, e, A, g)
         if lam > _CONVERGE_MAX_DAMPING * scale:
-            break
+            # Stalled in a curved valley: start the damping afresh while that helps.
+            if restarts == _CONVERGE_RESTARTS or not err < before:
+                break
+            restarts, before, lam = restarts + 1, err, err * err
         accepted = False
         if _cholesky(A, 1e-24 * scale + 1e-300 + lam):
             _cholesky_solve(A, g)
