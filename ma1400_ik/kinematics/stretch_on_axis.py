@@ -28,9 +28,10 @@ from .kernels import (_dh_step, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA
                       _I_SHIFT, _I_SIGN, _I_TOL, _kernel, arm_branch, converge,
                       null_direction)
 
-#: C's circle within this (m) of a stretch-on-axis point of C: search there. At 1e-3 m and
-#: beyond the reduction alone is exact (the singular families' tests).
-NEAR = 5e-3
+#: C's circle within this (m) of a stretch-on-axis point of C: search there. Judged on hunt
+#: poses without this search, the reduction alone had defects on 2 of 20 poses with C 1e-5 m
+#: from the axis and none of 37 at 1e-4 m or 18 at 1e-3 m (full stretch to 1e-5 rad).
+NEAR = 2e-4
 #: How far a double-singular seed may move (rad) on its way to a solution.
 SEED_MOVE = 0.5
 #: Distances (rad) along J's null direction, each side of a solution, of the partner seeds.
