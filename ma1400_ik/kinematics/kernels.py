@@ -704,6 +704,8 @@ def null_direction(params, P, q, n):
     The eigenvector of J^T J's smallest eigenvalue, by four steps of inverse iteration
     (J from :func:`_flange_error`): near a fold of the arm (the elbow at full stretch) it
     points from one solution of a close pair to the other.
+
+    :return: |J n| / |J| (Frobenius): about J's smallest singular value over its size.
     """
     mats = np.empty((2, 6, 6))
     J, A = mats[0], mats[1]
@@ -713,7 +715,7 @@ def null_direction(params, P, q, n):
     if not _cholesky(A, 1e-24 * scale + 1e-300):
         for j in range(6):
             n[j] = 0.0
-        return
+        return 0.0
     for j in range(6):
         n[j] = 1.0
     for _ in range(4):
@@ -724,6 +726,13 @@ def null_direction(params, P, q, n):
         norm = math.sqrt(norm)
         for j in range(6):
             n[j] /= norm
+    moved = 0.0
+    for r in range(6):
+        s = 0.0
+        for k in range(6):
+            s += J[r, k] * n[k]
+        moved += s * s
+    return math.sqrt(moved / scale)
 
 
 @_kernel

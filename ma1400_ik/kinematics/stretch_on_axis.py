@@ -12,9 +12,9 @@ singularity of J), so its solutions there are found in joint space instead:
    z3(theta1) . z4 = cos(alpha4), and theta4, theta5 follow from the frames. This gives up
    to four exact double-singular configurations near the solutions.
 2. Each is taken to a solution by Levenberg-Marquardt (``kernels.converge``); the partner
-   of a close pair across the fold lies along J's null direction, so seeds
-   ``PARTNER_STEPS`` away from the solution on both sides of that direction are converged
-   too.
+   of a close pair across the fold lies along J's null direction, so where J is that near
+   singular (``PARTNER_BELOW``), seeds ``PARTNER_STEPS`` away from the solution on both
+   sides of that direction are converged too.
 
 Every row is returned unverified: ``enumeration.verified_solutions`` and the numpy
 enumeration FK-check and merge them with the reduction's rows.
@@ -36,6 +36,10 @@ NEAR = 2e-4
 SEED_MOVE = 0.5
 #: Distances (rad) along J's null direction, each side of a solution, of the partner seeds.
 PARTNER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
+#: Partner seeds only where J's smallest singular value is below this fraction of its size:
+#: a close pair across a fold (the failures without this search had 1e-7 and below; the
+#: MA1400 pair 8e-6 rad apart at C 1e-5 m from the axis, 3.4e-7).
+PARTNER_BELOW = 1e-5
 #: Rows one pose can add: 4 seeds, each with its partner seeds.
 MAX_ROWS = 4 * (1 + 2 * len(PARTNER_STEPS))
 #: Two rows of this search closer than this (rad, every joint) are kept once.
@@ -157,7 +161,8 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
         n = _add(params, q, tol, pe, oe, theta, branch, n, first)
         for j in range(6):
             base[j] = q[j]
-        null_direction(params, P, base, direction)
+        if null_direction(params, P, base, direction) > PARTNER_BELOW:
+            continue                # no fold near: the reduction resolves any partner
         for step in PARTNER_STEPS:
             for sign in (1.0, -1.0):
                 for j in range(6):
