@@ -35,8 +35,8 @@ from . import offset_wrist as ow
 from .branch import _F_TOL, _NEWTON_H
 from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
                       _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
-                      _I_WARM_RADIUS, _kernel, _refine_within_limits, _warm_solve, all_finite,
-                      arm_branch,
+                      _I_WARM_RADIUS, _kernel, _refine_within_limits, _warm_solve, _wrap,
+                      all_finite, arm_branch,
                       branch_angles, branch_value, CERTIFIED, fk_residual, flange_floats,
                       INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, one_curve, refine,
                       REFINE_ABOVE,
@@ -2032,12 +2032,6 @@ def solve_all(params, P, theta, branch):
             if n < 0:
                 return HANDOFF
     return n
-
-
-@_kernel
-def _wrap(x):
-    """Wrap an angle to (-pi, pi] (``model._wrap``)."""
-    return math.pi - (math.pi - x) % TWO_PI
 
 
 @_kernel

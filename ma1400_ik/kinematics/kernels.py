@@ -669,6 +669,12 @@ def converge(params, P, T, q, max_move):
 
 
 @_kernel
+def _wrap(x):
+    """Wrap an angle to (-pi, pi] (``model._wrap``)."""
+    return math.pi - (math.pi - x) % TWO_PI
+
+
+@_kernel
 def one_curve(params, P, T, a, b, gap, bound):
     """
     Tell whether rows ``a`` and ``b`` (6,), ``gap`` (rad) apart, are one solution of T.
@@ -684,15 +690,15 @@ def one_curve(params, P, T, a, b, gap, bound):
     mid = np.empty(6)
     for j in range(6):
         x = b[j] - a[j]
-        mid[j] = a[j] + 0.5 * (math.pi - (math.pi - x) % TWO_PI)
+        mid[j] = a[j] + 0.5 * _wrap(x)
     pm, om = converge(params, P, T, mid, 0.5 * gap)
     if not pm + om <= bound:
         return False
     da = db = 0.0
     for j in range(6):
         x, y = mid[j] - a[j], mid[j] - b[j]
-        da = max(da, abs(math.pi - (math.pi - x) % TWO_PI))
-        db = max(db, abs(math.pi - (math.pi - y) % TWO_PI))
+        da = max(da, abs(_wrap(x)))
+        db = max(db, abs(_wrap(y)))
     return da >= 0.25 * gap and db >= 0.25 * gap
 
 

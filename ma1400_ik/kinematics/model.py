@@ -498,9 +498,10 @@ class RobotModel:
 
     def _verified_solutions_python(self, T):
         """:meth:`_verified_solutions` by ``offset_wrist.solve_all`` (every pose)."""
+        F = np.ascontiguousarray(self._flange_pose(T))
         P, T_c = np.empty(12), np.ascontiguousarray(T, dtype=float)
-        kernels.flange_floats(self._kernel_params, np.ascontiguousarray(self._flange_pose(T)), P)
-        theta, branches = offset_wrist.solve_all(self.geometry, self._flange_pose(T))
+        kernels.flange_floats(self._kernel_params, F, P)
+        theta, branches = offset_wrist.solve_all(self.geometry, F)
         # With the joint-space search's rows at full stretch with C on axis 1 at once.
         extra = np.empty((stretch_on_axis.MAX_ROWS, 6))
         extra_branch = np.empty((stretch_on_axis.MAX_ROWS, 2))

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from .kernels import (_dh_step, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA, _I_L,
-                      _I_SHIFT, _I_SIGN, _I_TOL, _kernel, arm_branch, converge,
+                      _I_SHIFT, _I_SIGN, _I_TOL, _kernel, _wrap, arm_branch, converge,
                       null_direction)
 
 #: C's circle within this (m) of a stretch-on-axis point of C: search there. Judged on hunt
@@ -124,7 +124,7 @@ def _add(params, q, tol, pe, oe, theta, branch, n, first):
         d = 0.0
         for j in range(6):
             x = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j] - theta[i, j]
-            d = max(d, abs((x + math.pi) % (2.0 * math.pi) - math.pi))
+            d = max(d, abs(_wrap(x)))
         if d <= _SAME:
             return n
     for j in range(6):
@@ -153,8 +153,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
     first = n
     for s in range(m):
         for j in range(6):
-            x = params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j])
-            q[j] = (x + math.pi) % (2.0 * math.pi) - math.pi
+            q[j] = _wrap(params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j]))
         pe, oe = converge(params, P, T, q, SEED_MOVE)
         if not (pe <= tol and oe <= tol):
             continue
