@@ -137,8 +137,13 @@ def test_axis_search_forms(name, window):
         g, prm = model.geometry, model._kernel_params
         pose = branch.pose_vectors(F, g)
         scratch = np.empty(6)
-        cols = np.empty((4, grid.size))
-        enumeration._axis_grid(prm, P, lo, hi, cols)
+        # Two windows in one call: the first one's rows are those of a call on it alone.
+        both = np.empty((2, 4, grid.size))
+        enumeration._axis_grid(prm, P, np.array([lo, lo + 1.0]), np.array([hi, hi + 1.0]), both)
+        alone = np.empty((1, 4, grid.size))
+        enumeration._axis_grid(prm, P, np.array([lo]), np.array([hi]), alone)
+        np.testing.assert_array_equal(both[0], alone[0])
+        cols = both[0]
         for j in rng.integers(0, grid.size, 24):
             theta1 = grid[j]
             for row in range(4):

@@ -963,17 +963,51 @@ def _f_1d(params, P, x, kind, ctx, scratch):
 
 @_kernel
 def _bisect_1d(params, P, a, b, kind, ctx, scratch):
-    """Find a root of :func:`_f_1d` in [a, b] by bisection to rounding (``_bisect_scalar``)."""
+    """
+    Find a root of :func:`_f_1d` in [a, b], a sign change, to rounding (``_bisect_scalar``).
+
+    Regula falsi with the Illinois modification (an end kept twice has its value halved),
+    and a bisection step wherever the false position leaves the bracket or would not halve
+    it within two steps: about 10 evaluations where bisection takes 40-50, and never more
+    than bisection's bracket, to the same width.
+    """
     fa = _f_1d(params, P, a, kind, ctx, scratch)
+    fb = _f_1d(params, P, b, kind, ctx, scratch)
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    if fa * fb > 0.0:
+        fb = -fa                    # no sign change to rounding: plain bisection on fa's sign
+    side = 0
+    checkpoint = b - a
+    count = 0
     while b - a > 4e-16 * max(1.0, abs(a)):
-        mid = 0.5 * (a + b)
-        fm = _f_1d(params, P, mid, kind, ctx, scratch)
-        if fm == 0.0:
-            return mid
-        if fm * fa > 0.0:
-            a, fa = mid, fm
+        denom = fb - fa
+        x = (a * fb - b * fa) / denom if denom != 0.0 else 0.5 * (a + b)
+        count += 1
+        if count == 3:
+            # Two false-position steps must halve the bracket, or this one bisects.
+            if b - a > 0.5 * checkpoint:
+                x = 0.5 * (a + b)
+            checkpoint, count = b - a, 0
+        if not a < x < b:
+            x = 0.5 * (a + b)
+            if not a < x < b:
+                break               # adjacent floats
+        fx = _f_1d(params, P, x, kind, ctx, scratch)
+        if fx == 0.0:
+            return x
+        if fx * fa > 0.0:
+            a, fa = x, fx
+            if side < 0:
+                fb *= 0.5
+            side = -1
         else:
-            b = mid
+            b, fb = x, fx
+            if side > 0:
+                fa *= 0.5
+            side = 1
     return 0.5 * (a + b)
 
 
@@ -1109,6 +1143,40 @@ def _branch_phi(params, P, t6, shoulder, phi, theta):
 
 
 @_kernel
+def _cos_sin_near(t_b, cb, sb, delta):
+    """
+    Return cos and sin of t_b + delta from ``cb``, ``sb`` (t_b's) by the addition formula.
+
+    With Taylor series of delta's for |delta| < 0.05 (their first omitted terms are below
+    3e-20); math.cos and math.sin beyond.
+    """
+    if not abs(delta) < 0.05:
+        return math.cos(t_b + delta), math.sin(t_b + delta)
+    d2 = delta * delta
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))))
+    sd = delta * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0
+                                                                    - d2 / 362880.0))))
+    return cb * cd - sb * sd, sb * cd + cb * sd
+
+
+@_kernel
+def _window_test(lo, hi):
+    """
+    Return the constants of the theta6 window test [lo, hi] as an ndarray (4,).
+
+    They are 1.0 for the whole circle (else 0.0), the cosine and sine (c, s) of the window's
+    centre and the cosine of its half width: theta6 (cosine ct, sine st) is inside when the
+    first is 1.0 or ct c + st s is at least the last.
+    """
+    half = 0.5 * (hi - lo)
+    centre = 0.5 * (lo + hi)
+    out = np.empty(4)
+    out[0] = 1.0 if half >= math.pi else 0.0
+    out[1], out[2], out[3] = math.cos(centre), math.sin(centre), math.cos(half)
+    return out
+
+
+@_kernel
 def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
     """theta6 where the elbow angle is exactly psi (``_scan_reach_boundary``'s ``t6_of``)."""
     delta = direction * psi * psi / (2.0 * kappa)
@@ -1116,24 +1184,26 @@ def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
     if not abs(delta) < 1e-2:
         tv = t_b + delta
         for _ in range(ow._PSI_NEWTON):
-            tv -= (_reach_cos(params, P, tv, shoulder) - target) / slope
+            moved = tv - (_reach_cos(params, P, tv, shoulder) - target) / slope
+            if moved == tv:
+                break               # a fixed point: the remaining steps would not move it
+            tv = moved
         return tv
-    # theta6 stays within 1e-2 of t_b: its cosine and sine by the addition formula, with
-    # Taylor series of delta's (their first omitted terms are below 1e-20).
+    # theta6 stays within 1e-2 of t_b: its cosine and sine by the addition formula.
     cb, sb = math.cos(t_b), math.sin(t_b)
     a5 = params[_I_A5]
     for _ in range(ow._PSI_NEWTON):
-        d2 = delta * delta
-        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
-        sd = delta * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
-        ct, st = cb * cd - sb * sd, sb * cd + cb * sd
+        ct, st = _cos_sin_near(t_b, cb, sb, delta)
         Cx = P[9] - a5 * (ct * P[0] - st * P[3])
         Cy = P[10] - a5 * (ct * P[1] - st * P[4])
         Cz = P[11] - a5 * (ct * P[2] - st * P[5])
         Px = shoulder * math.sqrt(Cx * Cx + Cy * Cy) - params[_I_A1]
         Py = params[_I_D1] - Cz
         K = (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
-        delta -= (K - target) / slope
+        moved = delta - (K - target) / slope
+        if moved == delta:
+            break                   # a fixed point: the remaining steps would not move it
+        delta = moved
     return t_b + delta
 
 
@@ -1243,6 +1313,8 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
         inside, outside = t_hi, t_lo
     for _ in range(60):
         mid = 0.5 * (inside + outside)
+        if mid == inside or mid == outside:
+            break                   # adjacent floats: the remaining steps would not move
         if abs(_reach_cos(params, P, mid, shoulder)) <= _REACH:
             inside = mid
         else:
@@ -1522,7 +1594,10 @@ def _axis_f(params, P, theta1, row, lo, hi, scratch):
 @_kernel
 def _axis_grid(params, P, lo, hi, f):
     """
-    Fill f (4, G) with the four axis-search rows on the whole grid ``_AXIS_THETA1``.
+    Fill f[w] (4, G) with the four axis-search rows on the whole grid ``_AXIS_THETA1``.
+
+    One f[w] for each theta6 window [lo[w], hi[w]] (``lo``, ``hi`` (W,), f (W, 4, G)): the
+    windows share every value but the window test, so each column is computed once.
 
     :func:`_axis_f`'s values, with what the rows share computed once and fewer
     transcendentals. theta1's cosine and sine come from a table. Each closed-form root's
@@ -1540,10 +1615,11 @@ def _axis_grid(params, P, lo, hi, f):
     k_sub, k_div = params[_I_K_SUB], params[_I_K_DIV]
     cb, sb = params[_I_COS_BETA], params[_I_SIN_BETA]
     wx, wy, wz = P[6], P[7], P[8]
-    half = 0.5 * (hi - lo)
-    whole = half >= math.pi
-    centre = 0.5 * (lo + hi)
-    cc, sc, ch = math.cos(centre), math.sin(centre), math.cos(half)
+    nw = lo.shape[0]
+    window = np.empty((nw, 4))            # each window's test (_window_test)
+    for w in range(nw):
+        window[w] = _window_test(lo[w], hi[w])
+    inside = np.empty(nw)                 # 1.0 where the column's theta6 is in the window
     for j in range(half_turn + 1):
         c1, s1 = _AXIS_C1[j], _AXIS_S1[j]
         A = c1 * P[1] - s1 * P[0]
@@ -1553,8 +1629,9 @@ def _axis_grid(params, P, lo, hi, f):
         R = a5 * h
         ratio = D / R if R > 0.0 else math.inf
         if not abs(ratio) <= 1.0:
-            for row in range(4):
-                f[row, j] = f[row, j + half_turn] = math.nan
+            for w in range(nw):
+                for row in range(4):
+                    f[w, row, j] = f[w, row, j + half_turn] = math.nan
             continue
         cos_phase, sin_phase = A / h, B / h
         sin_alpha = math.sqrt(max(1.0 - ratio * ratio, 0.0))
@@ -1565,9 +1642,15 @@ def _axis_grid(params, P, lo, hi, f):
             st = root * sin_alpha * cos_phase - ratio * sin_phase
             # Half a turn on, this theta6 is the other root's.
             other = 2 * (1 - k)
-            if not (whole or ct * cc + st * sc >= ch):
-                f[2 * k, j] = f[2 * k + 1, j] = math.nan
-                f[other, j + half_turn] = f[other + 1, j + half_turn] = math.nan
+            any_inside = False
+            for w in range(nw):
+                ok = window[w, 0] != 0.0 or ct * window[w, 1] + st * window[w, 2] >= window[w, 3]
+                inside[w] = 1.0 if ok else 0.0
+                any_inside = any_inside or ok
+                if not ok:
+                    f[w, 2 * k, j] = f[w, 2 * k + 1, j] = math.nan
+                    f[w, other, j + half_turn] = f[w, other + 1, j + half_turn] = math.nan
+            if not any_inside:
                 continue
             x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
             Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
@@ -1582,18 +1665,24 @@ def _axis_grid(params, P, lo, hi, f):
                 Px = sign * r - a1
                 P2 = Px * Px + Py * Py
                 K = (P2 - k_sub) / k_div
-                if not abs(K) <= _REACH:
-                    f[row, col] = f[row + 1, col] = math.nan
-                    continue
-                root_k = math.sqrt(max(1.0 - K * K, 0.0))
-                X = a2 * K + L
-                scale = -1.0 / P2
-                for e in range(2):
-                    Y = a2 * (root_k if e == 0 else -root_k)
-                    n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
-                    c23n = n_cos * cb + n_sin * sb
-                    s23n = n_sin * cb - n_cos * sb
-                    f[row + e, col] = (c23n * z4z + s23n * sign * radial) * scale
+                f_up = f_down = math.nan              # the two elbows
+                if abs(K) <= _REACH:
+                    root_k = math.sqrt(max(1.0 - K * K, 0.0))
+                    X = a2 * K + L
+                    scale = -1.0 / P2
+                    for e in range(2):
+                        Y = a2 * (root_k if e == 0 else -root_k)
+                        n_cos, n_sin = Px * X - Py * Y, Px * Y + Py * X
+                        c23n = n_cos * cb + n_sin * sb
+                        s23n = n_sin * cb - n_cos * sb
+                        value = (c23n * z4z + s23n * sign * radial) * scale
+                        if e == 0:
+                            f_up = value
+                        else:
+                            f_down = value
+                for w in range(nw):
+                    if inside[w] != 0.0:
+                        f[w, row, col], f[w, row + 1, col] = f_up, f_down
 
 
 @_kernel
@@ -1618,31 +1707,31 @@ def _axis_reach(params, P, theta1, root, lo, hi):
 
 
 @_kernel
-def _axis_plane_root(params, P, theta1, root):
+def _axis_plane_root(params, P, c1, s1, root):
     """
-    Return cos, sin of theta1 and of the closed-form theta6 of root ``root`` in its plane.
+    Return cos, sin of the closed-form theta6 of root ``root`` in the plane of theta1.
 
-    theta6's cosine and sine come from the plane condition's ratio and phase (as in
-    ``_axis_grid``), not from theta6; they are NaN where the plane misses C's circle.
+    ``c1``, ``s1``: theta1's cosine and sine. theta6's come from the plane condition's ratio
+    and phase (as in ``_axis_grid``), not from theta6; they are NaN where the plane misses
+    C's circle.
     """
-    c1, s1 = math.cos(theta1), math.sin(theta1)
     A = c1 * P[1] - s1 * P[0]
     B = c1 * P[4] - s1 * P[3]
     D = c1 * P[10] - s1 * P[9]
     h = math.hypot(A, B)
     if not params[_I_A5] * h > 0.0:
-        return c1, s1, math.nan, math.nan
+        return math.nan, math.nan
     ratio = D / (params[_I_A5] * h)
     if not abs(ratio) <= 1.0:
-        return c1, s1, math.nan, math.nan
+        return math.nan, math.nan
     sin_alpha = math.sqrt(1.0 - ratio * ratio)
-    return c1, s1, (ratio * A + root * sin_alpha * B) / h, (root * sin_alpha * A - ratio * B) / h
+    return (ratio * A + root * sin_alpha * B) / h, (root * sin_alpha * A - ratio * B) / h
 
 
 @_kernel
-def _axis_reach_near(params, P, theta1, root):
-    """Return :func:`_axis_reach`'s K (or NaN) without the window test."""
-    c1, s1, ct, st = _axis_plane_root(params, P, theta1, root)
+def _axis_reach_near(params, P, c1, s1, root):
+    """Return :func:`_axis_reach`'s K (or NaN) without the window test, at theta1's c1, s1."""
+    ct, st = _axis_plane_root(params, P, c1, s1, root)
     if not math.isfinite(ct):
         return math.nan
     a5 = params[_I_A5]
@@ -1655,21 +1744,20 @@ def _axis_reach_near(params, P, theta1, root):
 
 
 @_kernel
-def _axis_phi_pair(params, P, theta1, root, lo, hi, phi):
+def _axis_phi_pair(params, P, c1, s1, root, window, phi):
     """
     Return :func:`_axis_point`'s f at theta1 with elbow angles phi and -phi (NaN: none).
 
-    One evaluation for both: theta6 and C do not depend on the elbow, and the two angles
-    share K and differ in the sign of its sine. theta6's cosine and sine come from the plane
-    condition (as in :func:`_axis_grid`, window test included).
+    ``c1``, ``s1``: theta1's cosine and sine; ``window`` (4,): the theta6 window's
+    :func:`_window_test` constants. One evaluation for both: theta6 and C do not depend on
+    the elbow, and the two angles share K and differ in the sign of its sine. theta6's cosine
+    and sine come from the plane condition (as in :func:`_axis_grid`, window test included).
     """
-    c1, s1, ct, st = _axis_plane_root(params, P, theta1, root)
+    ct, st = _axis_plane_root(params, P, c1, s1, root)
     if not math.isfinite(ct):
         return math.nan, math.nan
     a5 = params[_I_A5]
-    half = 0.5 * (hi - lo)
-    centre = 0.5 * (lo + hi)
-    if half < math.pi and ct * math.cos(centre) + st * math.sin(centre) < math.cos(half):
+    if window[0] == 0.0 and ct * window[1] + st * window[2] < window[3]:
         return math.nan, math.nan
     x5x, x5y, x5z = ct * P[0] - st * P[3], ct * P[1] - st * P[4], ct * P[2] - st * P[5]
     Cx, Cy, Cz = P[9] - a5 * x5x, P[10] - a5 * x5y, P[11] - a5 * x5z
@@ -1692,22 +1780,32 @@ def _axis_phi_pair(params, P, theta1, root, lo, hi, phi):
 
 @_kernel
 def _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root):
-    """theta1 where the axis search's elbow angle is exactly psi (even in psi); NaN: none."""
-    x = t_b + direction * psi * psi / (2.0 * kappa)
+    """
+    Place theta1 where the axis search's elbow angle is exactly psi (even in psi).
+
+    :return: (theta1, its cosine, its sine); NaN where there is none.
+    """
+    delta = direction * psi * psi / (2.0 * kappa)
     target = level * math.cos(psi)
+    cb, sb = math.cos(t_b), math.sin(t_b)
     for _ in range(ow._PSI_NEWTON):
-        k = _axis_reach_near(params, P, x, root)
+        c1, s1 = _cos_sin_near(t_b, cb, sb, delta)
+        k = _axis_reach_near(params, P, c1, s1, root)
         if not math.isfinite(k):
-            return math.nan
-        x -= (k - target) / slope
-    return x
+            return math.nan, math.nan, math.nan
+        moved = delta - (k - target) / slope
+        if moved == delta:
+            return t_b + delta, c1, s1  # a fixed point: further steps would not move it
+        delta = moved
+    c1, s1 = _cos_sin_near(t_b, cb, sb, delta)
+    return t_b + delta, c1, s1
 
 
 @_kernel
 def _axis_psi(params, P, psi, t_b, direction, kappa, level, slope, root, folded, lo, hi,
               angles, theta):
     """Evaluate the axis search at elbow angle psi (theta1 placed so K = cos psi): (f, radial)."""
-    x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
+    x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)[0]
     if not math.isfinite(x):
         return math.nan, 0.0
     f, _, radial = _axis_point(params, P, x, root, 1.0, lo, hi, angles, theta, True,
@@ -1726,6 +1824,8 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     inside, outside = t_in, t_out
     for _ in range(60):
         mid = 0.5 * (inside + outside)
+        if mid == inside or mid == outside:
+            break                   # adjacent floats: the remaining steps would not move
         k = _axis_reach(params, P, mid, root, lo, hi)
         if not math.isfinite(k):
             return n
@@ -1750,6 +1850,7 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     m = ow._PSI_POINTS
     step = 2.0 * psi_max / (m - 1)
     scratch = np.empty(6)
+    window = _window_test(lo, hi)
     # theta1 is even in psi: one placement serves the grid point and its mirror.
     # Screening samples first (_psi_screened); the rest only where they do not settle it.
     fs = np.empty(m)
@@ -1758,11 +1859,12 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
             if _psi_coarse(i, m) != (sweep == 0):
                 continue
             psi = -psi_max + i * step if i > 0 else -psi_max
-            x = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope, root)
+            x, c1, s1 = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope,
+                                     root)
             if not math.isfinite(x):
                 fs[i] = fs[m - 1 - i] = math.nan
                 continue
-            fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, x, root, lo, hi,
+            fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, c1, s1, root, window,
                                                   math.pi - psi if folded else psi)
         if sweep == 0 and _psi_screened(fs, m):
             return n
@@ -1782,17 +1884,15 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
 
 
 @_kernel
-def _scan_axis(params, P, lo, hi, theta, branch, n):
+def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     """
     Append the solutions whose C lies near axis 1, for theta6 in [lo, hi].
 
-    Searched over theta1 (``offset_wrist._scan_axis``). :return: the new row count, or
-    HANDOFF.
+    Searched over theta1 (``offset_wrist._scan_axis``), from f (4, G), the window's
+    :func:`_axis_grid`. :return: the new row count, or HANDOFF.
     """
     G = _AXIS_THETA1.shape[0]
     scratch = np.empty(6)
-    f = np.empty((4, G))
-    _axis_grid(params, P, lo, hi, f)
     cap = 512
     b_row = np.empty(cap, dtype=np.int64)
     b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
@@ -2027,8 +2127,12 @@ def solve_all(params, P, theta, branch):
                 kept += 1
         n = kept
         for i in range(n_axis):
-            n = _scan_axis(params, P, axis_lo[i] - ow._AXIS_MARGIN, axis_hi[i] + ow._AXIS_MARGIN,
-                           theta, branch, n)
+            axis_lo[i] -= ow._AXIS_MARGIN
+            axis_hi[i] += ow._AXIS_MARGIN
+        f = np.empty((n_axis, 4, _AXIS_THETA1.shape[0]))
+        _axis_grid(params, P, axis_lo[:n_axis], axis_hi[:n_axis], f)
+        for i in range(n_axis):
+            n = _scan_axis(params, P, axis_lo[i], axis_hi[i], f[i], theta, branch, n)
             if n < 0:
                 return HANDOFF
     return n

@@ -541,16 +541,17 @@ def _workspace(params, P, q):
 
 
 @_kernel
-def _line_search(params, P, q, g, err, start, max_move, tries, shrink, trial, J_trial,
-                 e_trial):
+def _line_search(params, P, q, g, err, start, max_move, first, tries, shrink, trial,
+                 J_trial, e_trial):
     """
-    Try q + g, then steps ``shrink`` times shorter, ``tries`` in all, for a lower |e|.
+    Try q + first g, then steps ``shrink`` times shorter, ``tries`` in all, for a lower |e|.
 
     A step that would move a joint more than ``max_move`` from ``start`` is not tried.
-    :return: the first error below ``err``, with ``trial`` (6,) and its ``J_trial``,
-        ``e_trial`` filled (:func:`_flange_error`); math.inf when none is.
+    :return: (the first error below ``err``, the fraction of g taken), with ``trial`` (6,)
+        and its ``J_trial``, ``e_trial`` filled (:func:`_flange_error`); (math.inf, 0.0) when
+        none is lower.
     """
-    step = 1.0
+    step = first
     for _ in range(tries):
         far = False
         for j in range(6):
@@ -559,9 +560,9 @@ def _line_search(params, P, q, g, err, start, max_move, tries, shrink, trial, J_
         if not far:
             new = _flange_error(params, trial, P, J_trial, e_trial)
             if new < err:
-                return new
+                return new, step
         step *= shrink
-    return math.inf
+    return math.inf, 0.0
 
 
 @_kernel
@@ -598,8 +599,8 @@ def refine(params, P, T, q, pe, oe, max_move):
         if not _cholesky(A, 1e-24 * scale + 1e-300):
             break
         _cholesky_solve(A, g)
-        new = _line_search(params, P, q, g, err, start, max_move, 5, 0.5, trial, J_trial,
-                           e_trial)
+        new = _line_search(params, P, q, g, err, start, max_move, 1.0, 5, 0.5, trial,
+                           J_trial, e_trial)[0]
         if not new < err:
             break
         _take(q, e, J, trial, e_trial, J_trial)
@@ -629,19 +630,22 @@ def converge(params, P, T, q, max_move):
     For seeds 1e-6 to 1e-1 rad from a solution near a singularity of J, where
     :func:`refine`'s Gauss-Newton steps overshoot. Levenberg-Marquardt on the flange pose
     error against ``P``: each trial solves (J^T J + (mu + lam) I) dq = J^T e (mu as in
-    :func:`refine`) and tries dq, dq / 4, dq / 16 and dq / 64 (in a curved valley the full
-    step can leave it); lam starts at |e|^2, is divided by 3 after a step that lowers |e|
-    and multiplied by 10 when none does, or each would move a joint more than ``max_move``
-    (rad) from the seed. When lam exceeds ``_CONVERGE_MAX_DAMPING`` |J|^2 (stalled in a
-    curved valley) it starts again from lam = |e|^2, up to ``_CONVERGE_RESTARTS`` times and
-    only while the last start lowered |e|. It stops when |e| is 0, when a trial fails below
-    ``_CONVERGE_FLOOR``, or after ``_CONVERGE_TRIALS`` trials.
+    :func:`refine`) and tries f dq, f dq / 4, .. f dq / 256, f twice the fraction last taken
+    (at most 1; 1 after a failed trial): in a curved valley the full step can leave it, and
+    where one step in 64 fits, starting near it halves the evaluations. lam starts at
+    |e|^2, is divided by 3 after a step that lowers |e| and multiplied by 10 when none does,
+    or each would move a joint more than ``max_move`` (rad) from the seed. When lam exceeds
+    ``_CONVERGE_MAX_DAMPING`` |J|^2 (stalled in a curved valley) it starts again from
+    lam = |e|^2, up to ``_CONVERGE_RESTARTS`` times and only while the last start lowered |e|.
+    It stops when |e| is 0, when a trial fails below ``_CONVERGE_FLOOR``, or after
+    ``_CONVERGE_TRIALS`` trials.
 
     :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
     """
     J, A, J_trial, start, e, g, trial, e_trial, err = _workspace(params, P, q)
     lam = err * err
     restarts, before = 0, err
+    first = 1.0
     for _ in range(_CONVERGE_TRIALS):
         if err == 0.0:
             break
@@ -654,10 +658,11 @@ def converge(params, P, T, q, max_move):
         accepted = False
         if _cholesky(A, 1e-24 * scale + 1e-300 + lam):
             _cholesky_solve(A, g)
-            new = _line_search(params, P, q, g, err, start, max_move, 4, 0.25, trial, J_trial,
-                               e_trial)
+            new, taken = _line_search(params, P, q, g, err, start, max_move, first, 5, 0.25,
+                                      trial, J_trial, e_trial)
             if new < err:
                 accepted = True
+                first = min(1.0, 2.0 * taken)
                 _take(q, e, J, trial, e_trial, J_trial)
                 err = new
                 lam /= 3.0
@@ -665,6 +670,7 @@ def converge(params, P, T, q, max_move):
             if err <= _CONVERGE_FLOOR:
                 break
             lam = 10.0 * lam + 1e-30 * scale
+            first = 1.0
     return fk_residual(params, q, T)
 
 
