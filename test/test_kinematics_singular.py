@@ -13,6 +13,7 @@ import math
 from conftest import FK_TOL, wrap
 from ma1400_ik.kinematics import kernels, RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
+import ma1400_ik.kinematics.stretch_on_axis as axis_search
 from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 import pytest
@@ -613,3 +614,41 @@ def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
         smallest = np.linalg.svd(J)[2][-1]
         assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
         assert abs(n @ smallest) > 1.0 - 1e-9
+
+
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_fold_predictions_from_a_double_singular_seed(name):
+    """
+    From an exact stretch-on-axis configuration q0, the two predictions meet both solutions.
+
+    The pose is made at q1 = q0 + s v, s along J's null direction v at q0. The second-order
+    model (stretch_on_axis._across_the_fold) puts one prediction within 0.1 s^2 of q1, and
+    converge takes it to q1; the other lands on the partner across the fold, within 0.2 s^2
+    of q0 - s v.
+    """
+    model = geometry(name)
+    rng = np.random.default_rng(3)
+    params = model._kernel_params
+
+    def floats(T):
+        P = np.empty(12)
+        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
+        return P
+
+    for _ in range(5):
+        q0 = model.theta_to_q(stretch_on_axis(model, rng, 0.0, 0.0))
+        v = np.empty(6)
+        kernels.null_direction(params, floats(model.fk(q0)), q0.copy(), v, axis_search.FOLD_SHIFT)
+        for s in (1e-3, 1e-2):
+            q1 = q0 + s * v
+            T1 = np.ascontiguousarray(model.fk(q1))
+            P1 = floats(T1)
+            out = np.empty((2, 6))
+            assert axis_search._across_the_fold(params, P1, q0.copy(), out) == 2
+            near = int(np.argmin(np.abs(out - q1).max(axis=1)))
+            assert np.abs(out[near] - q1).max() <= 0.1 * s * s
+            x, y = out[near].copy(), out[1 - near].copy()
+            assert sum(kernels.converge(params, P1, T1, x, 0.5)) < 1e-14
+            assert np.abs(x - q1).max() < 1e-9
+            assert sum(kernels.converge(params, P1, T1, y, 0.5)) < 1e-14
+            assert np.abs(y - (q0 - s * v)).max() <= 0.2 * s * s

@@ -123,6 +123,25 @@ def trap_poses(model, per_family=60):
     return np.array(Ts)
 
 
+#: trap_poses' families, in its order: (name, slice of its poses).
+FAMILIES = (('theta5 = 0 or pi', slice(0, 60)),
+            ('full stretch (0 .. 1e-3 rad off)', slice(60, 120)),
+            ('fold (0 .. 1e-3 rad off)', slice(120, 180)),
+            ('close pairs (small theta5, near stretch)', slice(180, 240)),
+            ('C on axis 1', slice(240, 300)),
+            ('vertical tool over the xz plane', slice(300, None)))
+
+
+def print_families(trap_times, random_median):
+    """Print each trap family's median and worst ik_all time (us), the worst against random."""
+    print('    %-42s median / worst (us), worst against the random median of %.1f us (the '
+          'fastest of %d passes each)' % ('per trap family:', random_median, PASSES))
+    for name, part in FAMILIES:
+        t = trap_times[part]
+        print('    %-42s %6.0f / %4.0f us (%4.1fx)'
+              % (name, np.median(t), t.max(), t.max() / random_median))
+
+
 def every_times(model, Ts):
     """ik_all (no limits) time per pose, fastest of PASSES (us)."""
     times = np.full(len(Ts), np.inf)
@@ -195,12 +214,13 @@ def bench_arm(name, n):
     figures['every'] = every[:2]
     traps = trap_poses(model)
     trap = per_call(lambda T: model.ik_all(T, within_limits=False), traps)
-    times = np.concatenate([every_times(model, Ts), every_times(model, traps)])
-    worst = float(times.max())
+    random_times, trap_times = every_times(model, Ts), every_times(model, traps)
+    worst = float(max(random_times.max(), trap_times.max()))
     print('  %-44s median %9.1f us   p99 %9.1f us   worst of these and the random poses %.0f '
           'us = %.1fx our random median' % ('ik_all on %d trap poses' % len(traps), trap[0],
                                             trap[1], worst, worst / every[0]))
     figures['worst'] = worst
+    print_families(trap_times, float(np.median(random_times)))
     many_rate, many_ok = batch_rate(model)
     print('  %-44s %9.0f poses/s   (20,000 random poses; %s ik_all pose by pose on every '
           '50th)' % ('ik_all_many (batch, one core)', many_rate,

@@ -709,22 +709,23 @@ def one_curve(params, P, T, a, b, gap, bound):
 
 
 @_kernel
-def null_direction(params, P, q, n):
+def null_direction(params, P, q, n, shift=1e-24):
     """
     Fill ``n`` (6,) with the unit joint direction that moves the flange least at ``q``.
 
     The eigenvector of J^T J's smallest eigenvalue, by four steps of inverse iteration
-    (J from :func:`_flange_error`): near a fold of the arm (the elbow at full stretch) it
-    points from one solution of a close pair to the other.
+    shifted by ``shift`` |J|^2 (J from :func:`_flange_error`): near a fold of the arm (the
+    elbow at full stretch) it points from one solution of a close pair to the other.
 
-    :return: |J n| / |J| (Frobenius): about J's smallest singular value over its size.
+    :return: |J n| / |J| (Frobenius): about J's smallest singular value over its size; 0.0
+        with n = 0 when J^T J + shift |J|^2 I is not positive definite to rounding.
     """
     mats = np.empty((2, 6, 6))
     J, A = mats[0], mats[1]
     e, g = np.empty(6), np.empty(6)
     _flange_error(params, q, P, J, e)
     scale = _normal_equations(J, e, A, g)
-    if not _cholesky(A, 1e-24 * scale + 1e-300):
+    if not _cholesky(A, shift * scale + 1e-300):
         for j in range(6):
             n[j] = 0.0
         return 0.0

@@ -11,10 +11,17 @@ singularity of J), so its solutions there are found in joint space instead:
    its nearest theta6 fixes x5, z4 and theta5's axis; theta1 is then a root of
    z3(theta1) . z4 = cos(alpha4), and theta4, theta5 follow from the frames. This gives up
    to four exact double-singular configurations near the solutions.
-2. Each is taken to a solution by Levenberg-Marquardt (``kernels.converge``); the partner
-   of a close pair across the fold lies along J's null direction, so where J is that near
-   singular (``PARTNER_BELOW``), seeds ``PARTNER_STEPS`` away from the solution on both
-   sides of that direction are converged too.
+2. There J is singular (the fold), and the solutions near a seed lie along its null
+   direction v, about s = sqrt(2 t) away on either side: to second order the pose error
+   e0 = J dq + t w, with w the flange's second derivative along v (``_across_the_fold``).
+   Each of the two predictions is taken to a solution by Levenberg-Marquardt
+   (``kernels.converge``: 7-10 us from there, against 35-55 us from the seed itself). Where
+   neither lands (the model has no real s, or its predictions are too far off), the seed
+   itself is. On 96 test poses (C 0..1e-4 m from the axis, the elbow 0..1e-4 rad from
+   stretch) this finds the pose's source configuration in 76, against 55 from the seed alone.
+3. The partner of a close pair across a fold lies along J's null direction, so where J is
+   that near singular at a solution (``PARTNER_BELOW``), seeds ``PARTNER_STEPS`` away on
+   both sides of that direction are converged too.
 
 Every row is returned unverified: ``enumeration.verified_solutions`` and the numpy
 enumeration FK-check and merge them with the reduction's rows.
@@ -24,24 +31,30 @@ import math
 
 import numpy as np
 
-from .kernels import (_dh_step, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA, _I_L,
-                      _I_SHIFT, _I_SIGN, _I_TOL, _kernel, _wrap, arm_branch, converge,
-                      null_direction)
+from .kernels import (_dh_step, _flange_error, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA,
+                      _I_DH_SA, _I_L, _I_SHIFT, _I_SIGN, _I_TOL, _kernel, _wrap, arm_branch,
+                      converge, null_direction)
 
 #: C's circle within this (m) of a stretch-on-axis point of C: search there. Judged on hunt
 #: poses without this search, the reduction alone had defects on 2 of 20 poses with C 1e-5 m
 #: from the axis and none of 37 at 1e-4 m or 18 at 1e-3 m (full stretch to 1e-5 rad).
 NEAR = 2e-4
-#: How far a double-singular seed may move (rad) on its way to a solution.
+#: How far a double-singular seed, or a prediction from it, may move (rad) on its way to a
+#: solution.
 SEED_MOVE = 0.5
+#: ``_across_the_fold``: the step (rad) of its second difference along J's null direction,
+#: and the shift (in units of |J|^2) of the inverse iteration that finds that direction where
+#: J is singular to rounding (its next singular value is about 1e-2 of its size).
+FOLD_STEP, FOLD_SHIFT = 1e-4, 1e-12
 #: Distances (rad) along J's null direction, each side of a solution, of the partner seeds.
 PARTNER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 #: Partner seeds only where J's smallest singular value is below this fraction of its size:
 #: a close pair across a fold (the failures without this search had 1e-7 and below; the
 #: MA1400 pair 8e-6 rad apart at C 1e-5 m from the axis, 3.4e-7).
 PARTNER_BELOW = 1e-5
-#: Rows one pose can add: 4 seeds, each with its partner seeds.
-MAX_ROWS = 4 * (1 + 2 * len(PARTNER_STEPS))
+#: Rows one pose can add: 4 seeds, two predictions each (or the seed), each with its
+#: partner seeds.
+MAX_ROWS = 8 * (1 + 2 * len(PARTNER_STEPS))
 #: Two rows of this search closer than this (rad, every joint) are kept once.
 _SAME = 1e-9
 #: A Levenberg-Marquardt end point solves the pose to this (m and rad), or is dropped: one
@@ -112,6 +125,89 @@ def _seeds(params, P, out):
 
 
 @_kernel
+def _solve6(M, b):
+    """
+    Solve M x = b in place (b (6,) becomes x) by Gaussian elimination with partial pivoting.
+
+    M (6, 6) is overwritten. :return: False when M is singular to rounding.
+    """
+    for c in range(6):
+        p = c
+        for r in range(c + 1, 6):
+            if abs(M[r, c]) > abs(M[p, c]):
+                p = r
+        if not abs(M[p, c]) > 0.0:
+            return False
+        if p != c:
+            for k in range(6):
+                M[c, k], M[p, k] = M[p, k], M[c, k]
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, 6):
+            factor = M[r, c] / M[c, c]
+            for k in range(c, 6):
+                M[r, k] -= factor * M[c, k]
+            b[r] -= factor * b[c]
+    for r in range(5, -1, -1):
+        s = b[r]
+        for k in range(r + 1, 6):
+            s -= M[r, k] * b[k]
+        b[r] = s / M[r, r]
+    return True
+
+
+@_kernel
+def _across_the_fold(params, P, q, out):
+    """
+    Fill ``out`` (2, 6) with the solutions near a double-singular seed ``q`` (6,), predicted.
+
+    At q, J has a null direction v (``kernels.null_direction``). To second order in a move
+    dq + s v (dq normal to v), the flange pose error e0 (``kernels._flange_error``) is met
+    where e0 = J dq + t w, t = s^2 / 2 and w = -(e(q + h v) + e(q - h v) - 2 e0) / h^2, the
+    flange's second derivative along v: one linear system in (dq, t), (J + w v^T) x = e0
+    with t = v . x. Where t > 0 the two predictions are q + dq +- sqrt(2 t) v, one each side
+    of the fold.
+
+    :return: 2, or 0 when the model has none (t <= 0: the pose is out of reach near q to
+        second order, or a singular system).
+    """
+    mats = np.empty((2, 6, 6))
+    J, J_step = mats[0], mats[1]
+    vecs = np.empty((5, 6))
+    e0, v, e_plus, e_minus, step = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
+    null_direction(params, P, q, v, FOLD_SHIFT)
+    norm = 0.0
+    for j in range(6):
+        norm += v[j] * v[j]
+    if not norm > 0.5:
+        return 0
+    _flange_error(params, q, P, J, e0)
+    for j in range(6):
+        step[j] = q[j] + FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_plus)
+    for j in range(6):
+        step[j] = q[j] - FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_minus)
+    for r in range(6):
+        w = -(e_plus[r] + e_minus[r] - 2.0 * e0[r]) / (FOLD_STEP * FOLD_STEP)
+        for k in range(6):
+            J_step[r, k] = J[r, k] + w * v[k]
+        step[r] = e0[r]
+    if not _solve6(J_step, step):
+        return 0
+    t = 0.0
+    for j in range(6):
+        t += v[j] * step[j]
+    if not t > 0.0:
+        return 0
+    s = math.sqrt(2.0 * t)
+    for j in range(6):
+        d = step[j] - t * v[j]
+        out[0, j] = q[j] + d + s * v[j]
+        out[1, j] = q[j] + d - s * v[j]
+    return 2
+
+
+@_kernel
 def _add(params, q, tol, pe, oe, theta, branch, n, first):
     """
     Append q's DH angles to theta at row n when q solves to ``tol`` and is new.
@@ -148,24 +244,34 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
     if m == 0:
         return n
     tol = min(params[_I_TOL], CONVERGED)
-    vecs = np.empty((3, 6))
-    q, base, direction = vecs[0], vecs[1], vecs[2]
+    vecs = np.empty((4, 6))
+    q, base, direction, seed = vecs[0], vecs[1], vecs[2], vecs[3]
+    starts = np.empty((3, 6))
     first = n
     for s in range(m):
         for j in range(6):
-            q[j] = _wrap(params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j]))
-        pe, oe = converge(params, P, T, q, SEED_MOVE)
-        if not (pe <= tol and oe <= tol):
-            continue
-        n = _add(params, q, tol, pe, oe, theta, branch, n, first)
-        for j in range(6):
-            base[j] = q[j]
-        if null_direction(params, P, base, direction) > PARTNER_BELOW:
-            continue                # no fold near: the reduction resolves any partner
-        for step in PARTNER_STEPS:
-            for sign in (1.0, -1.0):
-                for j in range(6):
-                    q[j] = base[j] + sign * step * direction[j]
-                pe, oe = converge(params, P, T, q, 2.0 * step)
-                n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+            seed[j] = _wrap(params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j]))
+            starts[2, j] = seed[j]
+        k = _across_the_fold(params, P, seed, starts[:2])
+        landed = False
+        for i in (0, 1, 2):
+            if i < 2 and i >= k or i == 2 and landed:
+                continue            # the seed itself only where no prediction solved
+            for j in range(6):
+                q[j] = starts[i, j]
+            pe, oe = converge(params, P, T, q, SEED_MOVE)
+            if not (pe <= tol and oe <= tol):
+                continue
+            landed = True
+            n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+            for j in range(6):
+                base[j] = q[j]
+            if null_direction(params, P, base, direction) > PARTNER_BELOW:
+                continue            # no fold near: the reduction resolves any partner
+            for step in PARTNER_STEPS:
+                for sign in (1.0, -1.0):
+                    for j in range(6):
+                        q[j] = base[j] + sign * step * direction[j]
+                    pe, oe = converge(params, P, T, q, 2.0 * step)
+                    n = _add(params, q, tol, pe, oe, theta, branch, n, first)
     return n
