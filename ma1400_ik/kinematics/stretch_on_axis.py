@@ -60,6 +60,11 @@ _SAME = 1e-9
 #: A Levenberg-Marquardt end point solves the pose to this (m and rad), or is dropped: one
 #: that stalls above it is a near miss (the pose just out of reach there), not a solution.
 CONVERGED = 1e-12
+#: A row of this search that stalled above STALLED (m + rad; exact ones reach 1e-16..1e-15)
+#: within STALL_RADIUS (rad, the merge radius) of another row that did not is dropped: it is
+#: that row's solution, or a point of the curved valley between it and its close partner
+#: (seen: 2e-13, half way between a pair 1.7e-5 rad apart).
+STALLED, STALL_RADIUS = 1e-14, 1e-4
 
 
 @_kernel
@@ -230,6 +235,37 @@ def _add(params, q, tol, pe, oe, theta, branch, n, first):
 
 
 @_kernel
+def _drop_stalled(params, theta, branch, first, n, stalled):
+    """
+    Drop the rows from ``first`` on flagged ``stalled`` that lie near another row.
+
+    Near: within ``STALL_RADIUS`` of a row before ``first`` or of an unflagged one from it
+    on. :return: the new row count (the rows kept keep their order).
+    """
+    drop = np.zeros(n - first, dtype=np.bool_)
+    for i in range(first, n):
+        if not stalled[i - first]:
+            continue
+        for k in range(n):
+            if k == i or k >= first and stalled[k - first]:
+                continue
+            d = 0.0
+            for j in range(6):
+                d = max(d, abs(_wrap(theta[i, j] - theta[k, j])))
+            if d <= STALL_RADIUS:
+                drop[i - first] = True
+                break
+    kept = first
+    for i in range(first, n):
+        if not drop[i - first]:
+            for j in range(6):
+                theta[kept, j] = theta[i, j]
+            branch[kept, 0], branch[kept, 1] = branch[i, 0], branch[i, 1]
+            kept += 1
+    return kept
+
+
+@_kernel
 def stretch_axis_rows(params, P, T, theta, branch, n):
     """
     Append the solutions near full stretch with C on axis 1 to rows ``n``.. of ``theta``.
@@ -247,6 +283,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
     vecs = np.empty((4, 6))
     q, base, direction, seed = vecs[0], vecs[1], vecs[2], vecs[3]
     starts = np.empty((3, 6))
+    stalled = np.zeros(MAX_ROWS + 1, dtype=np.bool_)   # per row from ``first`` on
     first = n
     for s in range(m):
         for j in range(6):
@@ -263,6 +300,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
             if not (pe <= tol and oe <= tol):
                 continue
             landed = True
+            stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
             n = _add(params, q, tol, pe, oe, theta, branch, n, first)
             for j in range(6):
                 base[j] = q[j]
@@ -273,5 +311,6 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                     for j in range(6):
                         q[j] = base[j] + sign * step * direction[j]
                     pe, oe = converge(params, P, T, q, 2.0 * step)
+                    stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
                     n = _add(params, q, tol, pe, oe, theta, branch, n, first)
-    return n
+    return _drop_stalled(params, theta, branch, first, n, stalled)
