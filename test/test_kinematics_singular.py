@@ -652,3 +652,26 @@ def test_fold_predictions_from_a_double_singular_seed(name):
             assert np.abs(x - q1).max() < 1e-9
             assert sum(kernels.converge(params, P1, T1, y, 0.5)) < 1e-14
             assert np.abs(y - (q0 - s * v)).max() <= 0.2 * s * s
+
+
+def test_fold_helpers():
+    """_solve6 agrees with numpy and refuses a nearly singular M; _drop_stalled compacts."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        M, b = rng.normal(size=(6, 6)), rng.normal(size=6)
+        x = b.copy()
+        assert axis_search._solve6(M.copy(), x)
+        np.testing.assert_allclose(M @ x, b, atol=1e-10)
+    M[:, 5] = M[:, 4] * (1.0 + 1e-14)
+    assert not axis_search._solve6(M.copy(), b.copy())
+    # Rows 2.. are the search's: row 3 stalled 5e-5 from row 2 (dropped), row 5 stalled far
+    # from every clean row (kept), row 4 clean; rows 0 and 1 (the reduction's) do not count.
+    theta = rng.uniform(-3.0, 3.0, size=(6, 6))
+    theta[3] = theta[2] + 5e-5
+    theta[1] = theta[5] + 1e-6
+    branch = np.arange(12, dtype=float).reshape(6, 2)
+    stalled = np.array([False, True, False, True, False])
+    rows, branches = theta.copy(), branch.copy()
+    assert axis_search._drop_stalled(rows, branches, 2, 6, stalled) == 5
+    np.testing.assert_array_equal(rows[:5], theta[[0, 1, 2, 4, 5]])
+    np.testing.assert_array_equal(branches[:5], branch[[0, 1, 2, 4, 5]])

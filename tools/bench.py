@@ -123,21 +123,19 @@ def trap_poses(model, per_family=60):
     return np.array(Ts)
 
 
-#: trap_poses' families, in its order: (name, slice of its poses).
-FAMILIES = (('theta5 = 0 or pi', slice(0, 60)),
-            ('full stretch (0 .. 1e-3 rad off)', slice(60, 120)),
-            ('fold (0 .. 1e-3 rad off)', slice(120, 180)),
-            ('close pairs (small theta5, near stretch)', slice(180, 240)),
-            ('C on axis 1', slice(240, 300)),
-            ('vertical tool over the xz plane', slice(300, None)))
+#: trap_poses' families, in its order (per_family poses each; the vertical tools last).
+FAMILIES = ('theta5 = 0 or pi', 'full stretch (0 .. 1e-3 rad off)', 'fold (0 .. 1e-3 rad off)',
+            'close pairs (small theta5, near stretch)', 'C on axis 1',
+            'vertical tool over the xz plane')
 
 
-def print_families(trap_times, random_median):
+def print_families(trap_times, random_median, per_family=60):
     """Print each trap family's median and worst ik_all time (us), the worst against random."""
     print('    %-42s median / worst (us), worst against the random median of %.1f us (the '
           'fastest of %d passes each)' % ('per trap family:', random_median, PASSES))
-    for name, part in FAMILIES:
-        t = trap_times[part]
+    for k, name in enumerate(FAMILIES):
+        last = k == len(FAMILIES) - 1
+        t = trap_times[k * per_family:None if last else (k + 1) * per_family]
         print('    %-42s %6.0f / %4.0f us (%4.1fx)'
               % (name, np.median(t), t.max(), t.max() / random_median))
 

@@ -967,34 +967,32 @@ def _bisect_1d(params, P, a, b, kind, ctx, scratch):
     Find a root of :func:`_f_1d` in [a, b], a sign change, to rounding (``_bisect_scalar``).
 
     Regula falsi with the Illinois modification (an end kept twice has its value halved),
-    and a bisection step wherever the false position leaves the bracket or would not halve
-    it within two steps: about 10 evaluations where bisection takes 40-50, and never more
-    than bisection's bracket, to the same width.
+    and a bisection step wherever the false position leaves the bracket, or two of its steps
+    have not halved it: about 10 evaluations on a simple root where bisection takes 40-50,
+    and at most about three times bisection's count on a multiple one, to the same width.
+    ``a`` is returned where f(a) is 0; f(b) = 0 (for the axis search also an undefined end)
+    is treated as the sign opposite to f(a), as bisection did.
     """
     fa = _f_1d(params, P, a, kind, ctx, scratch)
-    fb = _f_1d(params, P, b, kind, ctx, scratch)
     if fa == 0.0:
         return a
-    if fb == 0.0:
-        return b
-    if fa * fb > 0.0:
-        fb = -fa                    # no sign change to rounding: plain bisection on fa's sign
+    fb = _f_1d(params, P, b, kind, ctx, scratch)
+    if not fa * fb < 0.0:
+        fb = -fa                    # no sign change to rounding: converges to b, as bisection
     side = 0
-    checkpoint = b - a
-    count = 0
+    steps = 0                       # false-position steps since the bracket was last halved
+    last = b - a
+    bisect = False
     while b - a > 4e-16 * max(1.0, abs(a)):
-        denom = fb - fa
-        x = (a * fb - b * fa) / denom if denom != 0.0 else 0.5 * (a + b)
-        count += 1
-        if count == 3:
-            # Two false-position steps must halve the bracket, or this one bisects.
-            if b - a > 0.5 * checkpoint:
-                x = 0.5 * (a + b)
-            checkpoint, count = b - a, 0
-        if not a < x < b:
-            x = 0.5 * (a + b)
+        x = 0.5 * (a + b)
+        if not bisect:
+            denom = fb - fa
+            if denom != 0.0:
+                x = (a * fb - b * fa) / denom
             if not a < x < b:
-                break               # adjacent floats
+                x = 0.5 * (a + b)
+        if not a < x < b:
+            break                   # adjacent floats
         fx = _f_1d(params, P, x, kind, ctx, scratch)
         if fx == 0.0:
             return x
@@ -1008,6 +1006,11 @@ def _bisect_1d(params, P, a, b, kind, ctx, scratch):
             if side > 0:
                 fa *= 0.5
             side = 1
+        if bisect or b - a <= 0.5 * last:
+            bisect, steps, last = False, 0, b - a
+        else:
+            steps += 1
+            bisect = steps == 2     # two steps that did not halve it: bisect next
     return 0.5 * (a + b)
 
 
@@ -1189,7 +1192,8 @@ def _psi_t6(params, P, psi, t_b, direction, kappa, level, slope, shoulder):
                 break               # a fixed point: the remaining steps would not move it
             tv = moved
         return tv
-    # theta6 stays within 1e-2 of t_b: its cosine and sine by the addition formula.
+    # theta6 starts within 1e-2 of t_b: its cosine and sine by the addition formula
+    # (_cos_sin_near, exact to rounding however far the steps take it).
     cb, sb = math.cos(t_b), math.sin(t_b)
     a5 = params[_I_A5]
     for _ in range(ow._PSI_NEWTON):

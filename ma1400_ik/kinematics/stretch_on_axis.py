@@ -61,9 +61,10 @@ _SAME = 1e-9
 #: that stalls above it is a near miss (the pose just out of reach there), not a solution.
 CONVERGED = 1e-12
 #: A row of this search that stalled above STALLED (m + rad; exact ones reach 1e-16..1e-15)
-#: within STALL_RADIUS (rad, the merge radius) of another row that did not is dropped: it is
-#: that row's solution, or a point of the curved valley between it and its close partner
-#: (seen: 2e-13, half way between a pair 1.7e-5 rad apart).
+#: within STALL_RADIUS (rad; model.MERGE_RADIUS's value) of another of its rows that did not
+#: is dropped: it is that row's solution, or a point of the curved valley between it and its
+#: close partner (seen: 2e-13, half way between a pair 1.7e-5 rad apart). The reduction's
+#: rows are not FK-checked yet here, so they do not count.
 STALLED, STALL_RADIUS = 1e-14, 1e-4
 
 
@@ -134,14 +135,19 @@ def _solve6(M, b):
     """
     Solve M x = b in place (b (6,) becomes x) by Gaussian elimination with partial pivoting.
 
-    M (6, 6) is overwritten. :return: False when M is singular to rounding.
+    M (6, 6) is overwritten. :return: False when M is singular or nearly so (a pivot below
+    1e-12 of M's largest entry).
     """
+    size = 0.0
+    for r in range(6):
+        for k in range(6):
+            size = max(size, abs(M[r, k]))
     for c in range(6):
         p = c
         for r in range(c + 1, 6):
             if abs(M[r, c]) > abs(M[p, c]):
                 p = r
-        if not abs(M[p, c]) > 0.0:
+        if not abs(M[p, c]) > 1e-12 * size:
             return False
         if p != c:
             for k in range(6):
@@ -235,19 +241,19 @@ def _add(params, q, tol, pe, oe, theta, branch, n, first):
 
 
 @_kernel
-def _drop_stalled(params, theta, branch, first, n, stalled):
+def _drop_stalled(theta, branch, first, n, stalled):
     """
     Drop the rows from ``first`` on flagged ``stalled`` that lie near another row.
 
-    Near: within ``STALL_RADIUS`` of a row before ``first`` or of an unflagged one from it
-    on. :return: the new row count (the rows kept keep their order).
+    Near: within ``STALL_RADIUS`` of an unflagged row from ``first`` on (this search's own,
+    solved to rounding). :return: the new row count (the rows kept keep their order).
     """
     drop = np.zeros(n - first, dtype=np.bool_)
     for i in range(first, n):
         if not stalled[i - first]:
             continue
-        for k in range(n):
-            if k == i or k >= first and stalled[k - first]:
+        for k in range(first, n):
+            if stalled[k - first]:
                 continue
             d = 0.0
             for j in range(6):
@@ -299,7 +305,12 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
             pe, oe = converge(params, P, T, q, SEED_MOVE)
             if not (pe <= tol and oe <= tol):
                 continue
-            landed = True
+            # A prediction landed when it solved within SEED_MOVE of the seed (a far one,
+            # from a nearly singular model, may have found an unrelated solution).
+            far = 0.0
+            for j in range(6):
+                far = max(far, abs(_wrap(q[j] - seed[j])))
+            landed = landed or far <= SEED_MOVE
             stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
             n = _add(params, q, tol, pe, oe, theta, branch, n, first)
             for j in range(6):
@@ -313,4 +324,4 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                     pe, oe = converge(params, P, T, q, 2.0 * step)
                     stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
                     n = _add(params, q, tol, pe, oe, theta, branch, n, first)
-    return _drop_stalled(params, theta, branch, first, n, stalled)
+    return _drop_stalled(theta, branch, first, n, stalled)
