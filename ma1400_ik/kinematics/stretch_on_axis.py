@@ -52,9 +52,9 @@ PARTNER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 #: a close pair across a fold (the failures without this search had 1e-7 and below; the
 #: MA1400 pair 8e-6 rad apart at C 1e-5 m from the axis, 3.4e-7).
 PARTNER_BELOW = 1e-5
-#: Rows one pose can add: 4 seeds, two predictions each (or the seed), each with its
-#: partner seeds.
-MAX_ROWS = 8 * (1 + 2 * len(PARTNER_STEPS))
+#: Rows one pose can add: 4 seeds, up to three starts each (two predictions, then the seed
+#: where neither lands near it), each with its partner seeds.
+MAX_ROWS = 12 * (1 + 2 * len(PARTNER_STEPS))
 #: Two rows of this search closer than this (rad, every joint) are kept once.
 _SAME = 1e-9
 #: A Levenberg-Marquardt end point solves the pose to this (m and rad), or is dropped: one
@@ -219,11 +219,12 @@ def _across_the_fold(params, P, q, out):
 
 
 @_kernel
-def _add(params, q, tol, pe, oe, theta, branch, n, first):
+def _add(params, q, tol, pe, oe, theta, branch, n, first, stalled):
     """
     Append q's DH angles to theta at row n when q solves to ``tol`` and is new.
 
-    New: no row from ``first`` on within ``_SAME``. :return: the new row count.
+    New: no row from ``first`` on within ``_SAME``. ``stalled[n - first]`` records whether
+    it stalled above ``STALLED`` (for :func:`_drop_stalled`). :return: the new row count.
     """
     if not (pe <= tol and oe <= tol) or n >= theta.shape[0]:
         return n
@@ -234,9 +235,12 @@ def _add(params, q, tol, pe, oe, theta, branch, n, first):
             d = max(d, abs(_wrap(x)))
         if d <= _SAME:
             return n
+    if n - first >= stalled.shape[0]:
+        return n
     for j in range(6):
         theta[n, j] = params[_I_SIGN + j] * q[j] + params[_I_SHIFT + j]
     branch[n, 0], branch[n, 1] = arm_branch(params, theta[n, 1], theta[n, 2])
+    stalled[n - first] = pe + oe > STALLED
     return n + 1
 
 
@@ -288,18 +292,19 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
     tol = min(params[_I_TOL], CONVERGED)
     vecs = np.empty((4, 6))
     q, base, direction, seed = vecs[0], vecs[1], vecs[2], vecs[3]
-    starts = np.empty((3, 6))
-    stalled = np.zeros(MAX_ROWS + 1, dtype=np.bool_)   # per row from ``first`` on
+    starts = np.empty((3, 6))           # the predictions, then the seed itself
+    stalled = np.zeros(MAX_ROWS, dtype=np.bool_)   # per row from ``first`` on (_add)
     first = n
     for s in range(m):
         for j in range(6):
             seed[j] = _wrap(params[_I_SIGN + j] * (buf[s, j] - params[_I_SHIFT + j]))
-            starts[2, j] = seed[j]
         k = _across_the_fold(params, P, seed, starts[:2])
+        for j in range(6):
+            starts[k, j] = seed[j]
         landed = False
-        for i in (0, 1, 2):
-            if i < 2 and i >= k or i == 2 and landed:
-                continue            # the seed itself only where no prediction solved
+        for i in range(k + 1):
+            if i == k and landed:
+                break               # the seed itself only where no prediction solved
             for j in range(6):
                 q[j] = starts[i, j]
             pe, oe = converge(params, P, T, q, SEED_MOVE)
@@ -311,8 +316,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
             for j in range(6):
                 far = max(far, abs(_wrap(q[j] - seed[j])))
             landed = landed or far <= SEED_MOVE
-            stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
-            n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+            n = _add(params, q, tol, pe, oe, theta, branch, n, first, stalled)
             for j in range(6):
                 base[j] = q[j]
             if null_direction(params, P, base, direction) > PARTNER_BELOW:
@@ -322,6 +326,5 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                     for j in range(6):
                         q[j] = base[j] + sign * step * direction[j]
                     pe, oe = converge(params, P, T, q, 2.0 * step)
-                    stalled[min(n - first, stalled.shape[0] - 1)] = pe + oe > STALLED
-                    n = _add(params, q, tol, pe, oe, theta, branch, n, first)
+                    n = _add(params, q, tol, pe, oe, theta, branch, n, first, stalled)
     return _drop_stalled(theta, branch, first, n, stalled)
