@@ -80,6 +80,7 @@ _GOLDEN, _TOUCH, _DIP_DEPTH = ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
 _PSI_STRIDE, _PSI_MARGIN = 4, 4.0
 _SCAN_STEP = ow._SCAN_STEP
 _REACH = 1.0 + 1e-12           # |K| up to this is within reach (as offset_wrist)
+_K_ROUNDING = 1e-15            # |K| this close below _REACH is at the boundary to rounding
 _CAP_INTERVALS = 4096          # undecided intervals of one subdivision level
 _CAP_SPANS = 256               # brackets of g, flat stretches, scan windows
 _CAP_RAW = 256                 # unverified rows of one pose
@@ -1076,6 +1077,73 @@ def _reach_cos(params, P, t6, shoulder):
 
 
 @_kernel
+def _reach_k(params, P, t, which, window, axis):
+    """
+    Return the elbow cosine K at t, of the theta6 search or (``axis``) of the axis search.
+
+    The theta6 search's at theta6 = t for shoulder ``which``; the axis search's at
+    theta1 = t for root ``which``, NaN outside its theta6 ``window`` (:func:`_window_test`).
+    """
+    if axis:
+        return _axis_reach_in(params, P, math.cos(t), math.sin(t), which, window)
+    return _reach_cos(params, P, t, which)
+
+
+@_kernel
+def _reach_edge(params, P, inside, outside, which, window, axis):
+    """
+    Return the reach boundary between ``inside`` and ``outside`` (NaN: K undefined there).
+
+    The last point tried where |K| <= ``_REACH`` (:func:`_reach_k`), once |K| is within
+    ``_K_ROUNDING`` of ``_REACH`` there (a few rounding steps) or the other end is on an
+    adjacent float.
+
+    The sign change of |K| - ``_REACH`` closed by regula falsi with the Illinois
+    modification (an end kept twice has its value halved) and a bisection step wherever
+    three false-position steps have not halved the bracket: 6-12 evaluations where
+    bisection to adjacent floats takes 45-50. Where the ends' values do not change sign,
+    bisection throughout.
+    """
+    h_in = abs(_reach_k(params, P, inside, which, window, axis)) - _REACH
+    h_out = abs(_reach_k(params, P, outside, which, window, axis)) - _REACH
+    falsi = h_in <= 0.0 < h_out
+    side = 0
+    steps = 0
+    last = abs(outside - inside)
+    bisect = not falsi
+    for _ in range(200):
+        mid = 0.5 * (inside + outside)
+        if mid == inside or mid == outside or (falsi and h_in >= -_K_ROUNDING):
+            break                   # adjacent floats, or at the boundary to rounding
+        x = mid
+        if not bisect:
+            x = (inside * h_out - outside * h_in) / (h_out - h_in)
+            if not (x - inside) * (x - outside) < 0.0:
+                x = mid
+        hx = abs(_reach_k(params, P, x, which, window, axis)) - _REACH
+        if hx != hx:
+            return math.nan
+        if hx <= 0.0:
+            inside, h_in = x, hx
+            if side < 0:
+                h_out *= 0.5
+            side = -1
+        else:
+            outside, h_out = x, hx
+            if side > 0:
+                h_in *= 0.5
+            side = 1
+        if not falsi:
+            continue
+        if bisect or abs(outside - inside) <= 0.5 * last:
+            bisect, steps, last = False, 0, abs(outside - inside)
+        else:
+            steps += 1
+            bisect = steps == 3     # three steps that did not halve it: bisect next
+    return inside
+
+
+@_kernel
 def _phi_arm(params, P, t6, shoulder, phi):
     """
     Return what f_b at t6 with the elbow angle phi needs, whichever elbow's sign it takes.
@@ -1315,15 +1383,8 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
         inside, outside = t_lo, t_hi
     else:
         inside, outside = t_hi, t_lo
-    for _ in range(60):
-        mid = 0.5 * (inside + outside)
-        if mid == inside or mid == outside:
-            break                   # adjacent floats: the remaining steps would not move
-        if abs(_reach_cos(params, P, mid, shoulder)) <= _REACH:
-            inside = mid
-        else:
-            outside = mid
-    t_b = inside
+    t_b = _reach_edge(params, P, inside, outside, shoulder, _window_test(-math.pi, math.pi),
+                      False)
     direction = -1.0 if inside_low else 1.0
     probe = 1e-6
     k_probe = min(max(_reach_cos(params, P, t_b + direction * probe, shoulder), -1.0), 1.0)
@@ -1690,27 +1751,6 @@ def _axis_grid(params, P, lo, hi, f):
 
 
 @_kernel
-def _axis_reach(params, P, theta1, root, lo, hi):
-    """Return the elbow cosine K along axis-search root ``root`` at theta1 (NaN: none)."""
-    ratio, phase = _axis_ratio(params, P, theta1)
-    if not abs(ratio) <= 1.0:
-        return math.nan
-    t6 = root * math.acos(ratio) - phase
-    centre = 0.5 * (lo + hi)
-    t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
-    if not lo <= t6 <= hi:
-        return math.nan
-    a5 = params[_I_A5]
-    ct, st = math.cos(t6), math.sin(t6)
-    Cx = P[9] - a5 * (ct * P[0] - st * P[3])
-    Cy = P[10] - a5 * (ct * P[1] - st * P[4])
-    Cz = P[11] - a5 * (ct * P[2] - st * P[5])
-    Px = math.cos(theta1) * Cx + math.sin(theta1) * Cy - params[_I_A1]
-    Py = params[_I_D1] - Cz
-    return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
-
-
-@_kernel
 def _axis_plane_root(params, P, c1, s1, root):
     """
     Return cos, sin of the closed-form theta6 of root ``root`` in the plane of theta1.
@@ -1733,11 +1773,8 @@ def _axis_plane_root(params, P, c1, s1, root):
 
 
 @_kernel
-def _axis_reach_near(params, P, c1, s1, root):
-    """Return :func:`_axis_reach`'s K (or NaN) without the window test, at theta1's c1, s1."""
-    ct, st = _axis_plane_root(params, P, c1, s1, root)
-    if not math.isfinite(ct):
-        return math.nan
+def _axis_k(params, P, c1, s1, ct, st):
+    """Return the elbow cosine K at theta1 (cosine, sine c1, s1) and theta6 (ct, st)."""
     a5 = params[_I_A5]
     Cx = P[9] - a5 * (ct * P[0] - st * P[3])
     Cy = P[10] - a5 * (ct * P[1] - st * P[4])
@@ -1745,6 +1782,26 @@ def _axis_reach_near(params, P, c1, s1, root):
     Px = c1 * Cx + s1 * Cy - params[_I_A1]
     Py = params[_I_D1] - Cz
     return (Px * Px + Py * Py - params[_I_K_SUB]) / params[_I_K_DIV]
+
+
+@_kernel
+def _axis_reach_near(params, P, c1, s1, root):
+    """Return the elbow cosine K of axis-search root ``root`` at theta1's c1, s1 (NaN: none)."""
+    ct, st = _axis_plane_root(params, P, c1, s1, root)
+    if not math.isfinite(ct):
+        return math.nan
+    return _axis_k(params, P, c1, s1, ct, st)
+
+
+@_kernel
+def _axis_reach_in(params, P, c1, s1, root, window):
+    """:func:`_axis_reach_near`'s K, NaN where theta6 is outside ``window`` (_window_test)."""
+    ct, st = _axis_plane_root(params, P, c1, s1, root)
+    if not math.isfinite(ct):
+        return math.nan
+    if window[0] == 0.0 and ct * window[1] + st * window[2] < window[3]:
+        return math.nan
+    return _axis_k(params, P, c1, s1, ct, st)
 
 
 @_kernel
@@ -1825,23 +1882,14 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     ``offset_wrist._axis_reach_boundary``: over the signed elbow angle psi, theta1 placed so
     that K(theta1) = cos(psi). :return: the new row count, or HANDOFF.
     """
-    inside, outside = t_in, t_out
-    for _ in range(60):
-        mid = 0.5 * (inside + outside)
-        if mid == inside or mid == outside:
-            break                   # adjacent floats: the remaining steps would not move
-        k = _axis_reach(params, P, mid, root, lo, hi)
-        if not math.isfinite(k):
-            return n
-        if abs(k) <= _REACH:
-            inside = mid
-        else:
-            outside = mid
-    t_b = inside
+    window = _window_test(lo, hi)
+    t_b = _reach_edge(params, P, t_in, t_out, root, window, True)
+    if not math.isfinite(t_b):
+        return n
     direction = 1.0 if t_in > t_out else -1.0
     probe = 1e-6
-    k_probe = _axis_reach(params, P, t_b + direction * probe, root, lo, hi)
-    k_b = _axis_reach(params, P, t_b, root, lo, hi)
+    k_probe = _reach_k(params, P, t_b + direction * probe, root, window, True)
+    k_b = _reach_k(params, P, t_b, root, window, True)
     if not (math.isfinite(k_probe) and math.isfinite(k_b)):
         return n
     kappa = (1.0 - min(abs(k_probe), 1.0)) / probe
@@ -1854,7 +1902,6 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     m = ow._PSI_POINTS
     step = 2.0 * psi_max / (m - 1)
     scratch = np.empty(6)
-    window = _window_test(lo, hi)
     # theta1 is even in psi: one placement serves the grid point and its mirror.
     # Screening samples first (_psi_screened); the rest only where they do not settle it.
     fs = np.empty(m)
@@ -1902,10 +1949,16 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
     nb = 0
     fine = np.empty(_AXIS_FINE.shape[0])
+    # The columns where rows 0 and 2 (one per closed-form root) change between defined and
+    # undefined, in order: the reach boundaries are searched there after the brackets.
+    ends = np.empty((2, G), dtype=np.int64)
+    n_ends = np.zeros(2, dtype=np.int64)
+    turns = np.empty(G, dtype=np.int64)
     for row in range(4):
+        # Each test starts with a comparison that NaN fails: an undefined column costs one.
         for j in range(G - 1):
             fa, fb = f[row, j], f[row, j + 1]
-            if math.isfinite(fa) and math.isfinite(fb) and fa * fb <= 0.0:
+            if fa * fb <= 0.0 and math.isfinite(fa) and math.isfinite(fb):
                 if nb == cap:
                     return HANDOFF
                 b_row[nb], b_a[nb], b_b[nb] = row, _AXIS_THETA1[j], _AXIS_THETA1[j + 1]
@@ -1914,11 +1967,11 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
         # A local minimum of |f| without a sign change may hide a close pair: resample.
         for j in range(1, G - 1):
             fm = f[row, j]
-            if not math.isfinite(fm):
-                continue
+            if not abs(fm) < ow._AXIS_DIP:
+                continue                # NaN included
             left = abs(f[row, j - 1]) if math.isfinite(f[row, j - 1]) else math.inf
             right = abs(f[row, j + 1]) if math.isfinite(f[row, j + 1]) else math.inf
-            if not (abs(fm) <= left and abs(fm) <= right and abs(fm) < ow._AXIS_DIP
+            if not (abs(fm) <= left and abs(fm) <= right
                     and f[row, j - 1] * fm > 0.0 and f[row, j + 1] * fm > 0.0):
                 continue
             for k in range(fine.shape[0]):
@@ -1935,11 +1988,21 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                     b_fa[nb], b_fb[nb] = fine[k], fine[k + 1]
                     nb += 1
         # Where the plane stops cutting C's circle the two closed-form roots meet: close
-        # each such end to the tangency and bracket the stretch up to it.
+        # each such end to the tangency and bracket the stretch up to it. (The ends are found
+        # by a tight pass first: few columns are ends.)
+        nt = 0
+        fin_k = math.isfinite(f[row, 0])
         for j in range(G - 1):
-            fin_j, fin_k = math.isfinite(f[row, j]), math.isfinite(f[row, j + 1])
-            if fin_j == fin_k:
-                continue
+            fin_j, fin_k = fin_k, math.isfinite(f[row, j + 1])
+            if fin_j != fin_k:
+                turns[nt] = j
+                nt += 1
+        for t in range(nt):
+            j = turns[t]
+            fin_j = math.isfinite(f[row, j])
+            if row % 2 == 0:
+                ends[row // 2, n_ends[row // 2]] = j
+                n_ends[row // 2] += 1
             start = _AXIS_THETA1[j] if fin_j else _AXIS_THETA1[j + 1]
             outside = _AXIS_THETA1[j + 1] if fin_j else _AXIS_THETA1[j]
             f_in = f[row, j] if fin_j else f[row, j + 1]
@@ -1982,13 +2045,13 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     # Where the arm stops reaching (|K| = 1, full stretch or fold) a root's two elbows meet:
     # searched over the elbow angle (f is NaN beyond; the theta6 search does the same).
     h = _AXIS_THETA1[1] - _AXIS_THETA1[0]
+    window = _window_test(lo, hi)
     for k in range(2):
         root = _AXIS_ROOTS[2 * k]
-        for j in range(G - 1):
-            if math.isfinite(f[2 * k, j]) == math.isfinite(f[2 * k, j + 1]):
-                continue
-            k_j = _axis_reach(params, P, _AXIS_THETA1[j], root, lo, hi)
-            k_k = _axis_reach(params, P, _AXIS_THETA1[j + 1], root, lo, hi)
+        for e in range(n_ends[k]):
+            j = ends[k, e]
+            k_j = _axis_reach_in(params, P, _AXIS_C1[j], _AXIS_S1[j], root, window)
+            k_k = _axis_reach_in(params, P, _AXIS_C1[j + 1], _AXIS_S1[j + 1], root, window)
             if not (math.isfinite(k_j) and math.isfinite(k_k)):
                 continue
             if (abs(k_j) <= _REACH) == (abs(k_k) <= _REACH):
