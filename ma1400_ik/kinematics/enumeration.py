@@ -963,6 +963,34 @@ def _f_1d(params, P, x, kind, ctx, scratch):
 
 
 @_kernel
+def _illinois_step(a, fa, b, fb, x, fx, to_a, side):
+    """
+    Move one end of the bracket (a, fa), (b, fb) to x (value fx): a when ``to_a``, else b.
+
+    The Illinois modification: when the same end moves twice in a row (``side``: -1 after a
+    moved, 1 after b, 0 at the start), the other end's value is halved.
+    :return: (a, fa, b, fb, side).
+    """
+    if to_a:
+        return x, fx, b, (0.5 * fb if side < 0 else fb), -1
+    return a, (0.5 * fa if side > 0 else fa), x, fx, 1
+
+
+@_kernel
+def _falsi_guard(width, last, steps, bisect, limit):
+    """
+    Decide whether the next step of a safeguarded regula falsi bisects.
+
+    It does after ``limit`` false-position steps (``steps`` so far) that have not halved the
+    bracket since it was last halved (``last``: its width then).
+    :return: (bisect next, steps, last) after a step that left the bracket ``width`` wide.
+    """
+    if bisect or width <= 0.5 * last:
+        return False, 0, width
+    return steps + 1 == limit, steps + 1, last
+
+
+@_kernel
 def _bisect_1d(params, P, a, b, kind, ctx, scratch):
     """
     Find a root of :func:`_f_1d` in [a, b], a sign change, to rounding (``_bisect_scalar``).
@@ -997,21 +1025,8 @@ def _bisect_1d(params, P, a, b, kind, ctx, scratch):
         fx = _f_1d(params, P, x, kind, ctx, scratch)
         if fx == 0.0:
             return x
-        if fx * fa > 0.0:
-            a, fa = x, fx
-            if side < 0:
-                fb *= 0.5
-            side = -1
-        else:
-            b, fb = x, fx
-            if side > 0:
-                fa *= 0.5
-            side = 1
-        if bisect or b - a <= 0.5 * last:
-            bisect, steps, last = False, 0, b - a
-        else:
-            steps += 1
-            bisect = steps == 2     # two steps that did not halve it: bisect next
+        a, fa, b, fb, side = _illinois_step(a, fa, b, fb, x, fx, fx * fa > 0.0, side)
+        bisect, steps, last = _falsi_guard(b - a, last, steps, bisect, 2)
     return 0.5 * (a + b)
 
 
@@ -1100,9 +1115,9 @@ def _reach_edge(params, P, inside, outside, which, window, axis):
 
     The sign change of |K| - ``_REACH`` closed by regula falsi with the Illinois
     modification (an end kept twice has its value halved) and a bisection step wherever
-    three false-position steps have not halved the bracket: 6-12 evaluations where
-    bisection to adjacent floats takes 45-50. Where the ends' values do not change sign,
-    bisection throughout.
+    three false-position steps have not halved the bracket: 6-19 evaluations on the
+    worst trap poses, where bisection to adjacent floats takes 45-50. Where the ends'
+    values do not change sign, bisection throughout.
     """
     h_in = abs(_reach_k(params, P, inside, which, window, axis)) - _REACH
     h_out = abs(_reach_k(params, P, outside, which, window, axis)) - _REACH
@@ -1123,23 +1138,10 @@ def _reach_edge(params, P, inside, outside, which, window, axis):
         hx = abs(_reach_k(params, P, x, which, window, axis)) - _REACH
         if hx != hx:
             return math.nan
-        if hx <= 0.0:
-            inside, h_in = x, hx
-            if side < 0:
-                h_out *= 0.5
-            side = -1
-        else:
-            outside, h_out = x, hx
-            if side > 0:
-                h_in *= 0.5
-            side = 1
-        if not falsi:
-            continue
-        if bisect or abs(outside - inside) <= 0.5 * last:
-            bisect, steps, last = False, 0, abs(outside - inside)
-        else:
-            steps += 1
-            bisect = steps == 3     # three steps that did not halve it: bisect next
+        inside, h_in, outside, h_out, side = _illinois_step(inside, h_in, outside, h_out, x, hx,
+                                                            hx <= 0.0, side)
+        if falsi:
+            bisect, steps, last = _falsi_guard(abs(outside - inside), last, steps, bisect, 3)
     return inside
 
 
