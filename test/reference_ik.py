@@ -15,10 +15,16 @@ grids and bisection. Three grids, each regular where another one is singular:
 
 Every root is completed to six joints and checked by the model's DH FK; a root that solves
 the pose only loosely (an ill-conditioned grid, as near full stretch with C near axis 1) is
-first refined by Gauss-Newton on its own DH product with a finite-difference Jacobian. The
-union is deduplicated at ``REFERENCE_DUPLICATE`` (rad), keeping the most accurate row.
+first refined by Gauss-Newton on its own DH product with a finite-difference Jacobian. Each
+row is then taken to the exact root it lies at by Newton's method at 40 significant digits
+(mpmath, :func:`polish`), so that the rows are the roots themselves even where the pose pins
+the joints only loosely. The union is deduplicated at ``REFERENCE_DUPLICATE`` (rad), keeping
+the most accurate row.
 """
 
+import math
+
+import mpmath
 import numpy as np
 
 #: FK acceptance of a reference root (max abs entry of the 4 x 4 difference).
@@ -32,6 +38,14 @@ REFERENCE_NOISE = 1e-14
 REFERENCE_CONVERGED = 1e-12
 #: Roots with an FK error (max abs entry) in this range are refined before the check.
 REFERENCE_REFINE = (1e-14, 1e-6)
+#: :func:`polish`: Newton's method at this many significant digits, ending when a step is
+#: below ``POLISH_CONVERGED`` (rad) within ``POLISH_ITERATIONS``, never further than
+#: ``POLISH_MOVE`` (rad) from the start. Rows found within ``POLISH_SAME`` (rad) of each other
+#: are polished once.
+POLISH_DIGITS, POLISH_CONVERGED, POLISH_ITERATIONS, POLISH_MOVE = 40, 1e-24, 60, 1e-3
+#: From this step on, a step larger than the one before ends :func:`polish` (no root near).
+POLISH_SETTLE = 5
+POLISH_SAME = 1e-12
 
 
 def dh_matrix(theta, d, a, alpha):
@@ -422,6 +436,7 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
             errors.append(err)
     if not rows:
         return np.zeros((0, 6))
+    rows, errors = _polished(model, T_flange, rows, errors)
     order = np.argsort(errors, kind='stable')
     rows, errors = np.array(rows)[order], np.array(errors)[order]
     keep = []
@@ -430,6 +445,146 @@ def reference_solutions(model, T_flange, n=40000, singular=False):
                    for j in keep):
             keep.append(i)
     return rows[keep]
+
+
+def _polished(model, T_flange, rows, errors):
+    """
+    Take each row to the exact root it lies at (:func:`polish`), where it converges.
+
+    Near a fold the pose pins the joints only loosely, and a double-precision refinement
+    stops up to 1e-4 rad from the root (at an FK error near 1e-13): two such rows of one
+    root would stay apart, and a row between a close pair would match neither. A row whose
+    Newton iteration does not converge (a pair of roots the pose's rounding made complex,
+    leaving a near-root only) is kept as it is. Rows closer than ``POLISH_SAME`` are
+    polished once.
+    :return: (rows, errors) as lists.
+    """
+    out_rows, out_errors, done = [], [], []
+    for theta, err in zip(rows, errors):
+        for start, polished in done:
+            if np.max(np.abs(np.angle(np.exp(1j * (theta - start))))) <= POLISH_SAME:
+                break
+        else:
+            polished = polish(model, T_flange, theta)
+            done.append((theta, polished))
+        if polished is not None:
+            theta = polished
+            err = np.abs(model.dh.fk(theta) - T_flange).max()
+        if err < REFERENCE_FK:
+            out_rows.append(theta)
+            out_errors.append(err)
+    return out_rows, out_errors
+
+
+def _dh_entries(model):
+    """Return (a, d, cos alpha, sin alpha) per joint as mpf, rounded to 0 as the DH table does."""
+    out = []
+    for a, d, alpha in zip(model.dh.a, model.dh.d, model.dh.alpha):
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        ca, sa = (0.0 if abs(ca) < 1e-15 else ca), (0.0 if abs(sa) < 1e-15 else sa)
+        out.append(tuple(mpmath.mpf(float(v)) for v in (a, d, ca, sa)))
+    return out
+
+
+def _frames_mp(entries, theta):
+    """
+    Joint axes and origins, and the flange frame, of DH angles, in mpmath.
+
+    :param entries: per joint (a, d, cos alpha, sin alpha) as mpf.
+    :return: (axes, origins, R, p): the z axis and origin of frames 0..5 (the axes of joints
+        1..6, as 3-lists), and the flange rotation (3 x 3 nested lists) and position.
+    """
+    one, zero = mpmath.mpf(1), mpmath.mpf(0)
+    R = [[one, zero, zero], [zero, one, zero], [zero, zero, one]]
+    p = [zero, zero, zero]
+    axes, origins = [], []
+    for (a, d, ca, sa), th in zip(entries, theta):
+        axes.append([R[0][2], R[1][2], R[2][2]])
+        origins.append(p)
+        ct, st = mpmath.cos(th), mpmath.sin(th)
+        # The DH matrix's columns: x = (ct, st, 0), y = (-st ca, ct ca, sa),
+        # z = (st sa, -ct sa, ca), origin (a ct, a st, d).
+        yx, yy, zx, zy = -st * ca, ct * ca, st * sa, -ct * sa
+        p = [r[0] * a * ct + r[1] * a * st + r[2] * d + p[i] for i, r in enumerate(R)]
+        R = [[r[0] * ct + r[1] * st, r[0] * yx + r[1] * yy + r[2] * sa,
+              r[0] * zx + r[1] * zy + r[2] * ca] for r in R]
+    return axes, origins, R, p
+
+
+def _newton_system(entries, R_target, p_target, theta):
+    """
+    Six equations of the pose and their Jacobian (6 x 6), in mpmath.
+
+    The equations: the position error, and the skew part of R(theta)^T R_target (zero where
+    R(theta) is the rotation nearest R_target, its polar factor: the double-precision
+    R_target is orthonormal only to rounding). The Jacobian is the geometric one: columns
+    z x (p - o) and R^T z for each joint axis z through o, exact for the orientation rows
+    where R(theta) = R_target.
+    """
+    axes, origins, R, p = _frames_mp(entries, theta)
+    M = [[sum(R[k][i] * R_target[k][j] for k in range(3)) for j in range(3)]
+         for i in range(3)]
+    r = [p[0] - p_target[0], p[1] - p_target[1], p[2] - p_target[2],
+         (M[1][2] - M[2][1]) / 2, (M[2][0] - M[0][2]) / 2, (M[0][1] - M[1][0]) / 2]
+    J = [[None] * 6 for _ in range(6)]
+    for j, (z, o) in enumerate(zip(axes, origins)):
+        u = [p[i] - o[i] for i in range(3)]
+        J[0][j] = z[1] * u[2] - z[2] * u[1]
+        J[1][j] = z[2] * u[0] - z[0] * u[2]
+        J[2][j] = z[0] * u[1] - z[1] * u[0]
+        for i in range(3):
+            J[3 + i][j] = R[0][i] * z[0] + R[1][i] * z[1] + R[2][i] * z[2]
+    return r, J
+
+
+def _solve_mp(J, b):
+    """Solve J x = b (6 x 6 nested lists, 6-list) by Gaussian elimination, partial pivoting."""
+    M = [list(row) + [b[i]] for i, row in enumerate(J)]
+    for c in range(6):
+        pivot = max(range(c, 6), key=lambda i: abs(M[i][c]))
+        if M[pivot][c] == 0:
+            raise ZeroDivisionError('singular Jacobian')
+        M[c], M[pivot] = M[pivot], M[c]
+        for i in range(c + 1, 6):
+            f = M[i][c] / M[c][c]
+            M[i] = [M[i][k] - f * M[c][k] for k in range(7)]
+    x = [None] * 6
+    for i in range(5, -1, -1):
+        x[i] = (M[i][6] - sum(M[i][k] * x[k] for k in range(i + 1, 6))) / M[i][i]
+    return x
+
+
+def polish(model, T_flange, theta):
+    """
+    Newton's method on the pose at ``POLISH_DIGITS`` digits, from DH angles ``theta`` (6,).
+
+    It converges to a simple root in a few steps and to a double one linearly.
+    :return: the root rounded to floats (6,), or None when it does not converge within
+        ``POLISH_ITERATIONS`` steps and ``POLISH_MOVE`` of the start.
+    """
+    with mpmath.workdps(POLISH_DIGITS):
+        entries = _dh_entries(model)
+        R_target = [[mpmath.mpf(float(T_flange[i, j])) for j in range(3)] for i in range(3)]
+        p_target = [mpmath.mpf(float(T_flange[i, 3])) for i in range(3)]
+        start = [mpmath.mpf(float(x)) for x in theta]
+        x, last = list(start), math.inf
+        for k in range(POLISH_ITERATIONS):
+            r, J = _newton_system(entries, R_target, p_target, x)
+            try:
+                dx = _solve_mp(J, [-v for v in r])
+            except ZeroDivisionError:
+                return None
+            x = [x[j] + dx[j] for j in range(6)]
+            size = max(abs(v) for v in dx)
+            if size < POLISH_CONVERGED:
+                return np.array([float(v) for v in x])
+            # Near a root the steps shrink (halving at a double one); growing ones, after
+            # the first few, mean there is none near (a complex pair) and it wanders.
+            if (max(abs(x[j] - start[j]) for j in range(6)) > POLISH_MOVE
+                    or (k >= POLISH_SETTLE and size > last)):
+                return None
+            last = size
+    return None
 
 
 def _dh_product(model, thetas):

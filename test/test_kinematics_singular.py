@@ -474,8 +474,9 @@ def test_stretch_with_c_1mm_from_axis(name):
     Full stretch (elbow angle 0..1e-5) with C 1e-3 m from axis 1: nearly always exact.
 
     The axis search follows the elbow angle across the reach boundary. Before it did, all
-    16 of these poses had defects on both geometries; now 0 (paper) and 1 (real, a row
-    4.9e-6 rad off, beyond the 1e-6 this judge allows), which this test holds.
+    16 of these poses had defects on both geometries. Now none on either: the one the real
+    arm had (a row 4.9e-6 rad from the reference's) went when the reference took its rows
+    to the exact roots (``reference_ik.polish``): it was the reference's row that was off.
     """
     model = geometry(name)
     rng = np.random.default_rng(21)
@@ -485,7 +486,7 @@ def test_stretch_with_c_1mm_from_axis(name):
         theta = stretch_on_axis(model, rng, 1e-3 * rng.choice([-1.0, 1.0]),
                                 phi * rng.choice([-1.0, 1.0]))
         bad += bool(judge(model, theta))
-    assert bad <= 1
+    assert bad == 0
 
 
 #: Full stretch with C 1e-5 m from axis 1 (DH angles): the reduction places the source, and a
@@ -532,14 +533,17 @@ def test_stretch_and_axis_at_once(name):
 
 
 #: Defective poses of test_stretch_and_axis_family (of 20 per arm), as measured; without the
-#: joint-space search, 12 and 12. All are at C within 1e-7 m of axis 1 with the elbow at or
-#: 1e-7 rad past full stretch: the pose pins the joints there only to about 1e-5 rad, along
-#: a curved valley of solutions to rounding, and ik_all and the reference keep different
-#: representatives of it (rows the other calls a different solution, or one more row).
-#: Which representatives each keeps moves with the CPU's rounding: on an AMD EPYC host
-#: the paper arm has 4 (the same four before and after the reach-boundary falsi; 3 on the
-#: hosts where the count was first taken), the real one 3.
-STRETCH_AND_AXIS_DEFECTS = {'paper': 4, 'real': 4}
+#: joint-space search, 12 and 12. The reference's rows are taken to the exact roots
+#: (``reference_ik.polish``, at 40 digits): refined in double precision only, they stopped up
+#: to 1e-4 rad from a root along the curved valley of solutions to rounding there, and 3 of
+#: the 4 defects of each arm were that alone. One of each was a root ik_all missed (fixed:
+#: test_axis_search_closes_a_tangency_gap_inside_a_grid_cell). The two left (real arm), at
+#: C on axis 1 and 1e-9 m from it with the elbow 1e-7 rad past stretch:
+#: - a root where the plane of theta1 just touches C's circle (theta4 = -pi/2), which f
+#:   reaches only at the touching point, 0.031 rad from the nearest row;
+#: - a pair of roots 5.4e-5 rad apart in one valley, where ik_all keeps one row and the
+#:   reference's rule two.
+STRETCH_AND_AXIS_DEFECTS = {'paper': 0, 'real': 2}
 
 
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
@@ -588,6 +592,37 @@ def test_stretch_and_axis_source_and_partner(monkeypatch, name, compiled):
     assert 1e-6 < gaps[1] < 3e-6
     pe, oe = pose_errors(model.fk(S), T)
     assert np.all(pe + oe < 1e-14)
+
+
+#: DH angles with C 1e-7 m from axis 1 and the elbow 1e-7 rad past full stretch, a pose of
+#: test_stretch_and_axis_family. Near theta1 = 2.012 an axis-search row ends inside one
+#: grid cell at a tangency (the plane of theta1 stops cutting C's circle) whose gap closes
+#: again before the cell's far end, where the arm is out of reach: neither the tangency nor
+#: the reach boundary was closed, and ik_all missed one root there (paper) or two (real).
+TANGENCY_GAP_IN_A_CELL = {
+    'paper': [1.8509722876930796, -1.661424234355082, -1.3231150675460235, 1.7309922044717005,
+              -1.3009563723950943, -2.1983003045830327],
+    'real': [1.8509722876930796, -1.687838175362385, -1.2679115584199252, 1.7309922044717005,
+             -1.3009563723950943, -2.1983003045830327],
+}
+
+
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_axis_search_closes_a_tangency_gap_inside_a_grid_cell(monkeypatch, name):
+    model = geometry(name)
+    theta = np.array(TANGENCY_GAP_IN_A_CELL[name])
+    assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    ref = reference_solutions(model, T, singular=True)
+    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] - 2.012)) < 0.01])
+    assert len(there) >= 2
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        S = model.ik_all(T, within_limits=False)
+        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
+        pe, oe = pose_errors(model.fk(S), T)
+        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
 
 
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))

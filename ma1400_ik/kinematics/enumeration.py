@@ -1588,6 +1588,33 @@ def _axis_ratio(params, P, theta1):
 
 
 @_kernel
+def _axis_gap(params, P, inside, outside):
+    """
+    Find where |ratio| is largest between ``inside`` and ``outside`` (``offset_wrist._axis_gap``).
+
+    Golden section, stopping at the first point of a tangency gap. :return: (theta1, its
+    ratio).
+    """
+    a, b = min(inside, outside), max(inside, outside)
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    hc = abs(_axis_ratio(params, P, c)[0])
+    hd = abs(_axis_ratio(params, P, d)[0])
+    for _ in range(ow._AXIS_GAP_ITERATIONS):
+        if hc > 1.0 or hd > 1.0:
+            break
+        if hc > hd:
+            b, d, hd = d, c, hc
+            c = b - _GOLDEN * (b - a)
+            hc = abs(_axis_ratio(params, P, c)[0])
+        else:
+            a, c, hc = c, d, hd
+            d = a + _GOLDEN * (b - a)
+            hd = abs(_axis_ratio(params, P, d)[0])
+    x = c if hc > hd else d
+    return x, _axis_ratio(params, P, x)[0]
+
+
+@_kernel
 def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta, use_phi=False,
                 phi=0.0):
     """
@@ -2010,7 +2037,11 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
             f_in = f[row, j] if fin_j else f[row, j + 1]
             ratio_out = _axis_ratio(params, P, outside)[0]
             if not abs(ratio_out) > 1.0:
-                continue
+                # The far end may be undefined for another reason (out of reach) with a
+                # tangency gap between (C near axis 1 at full stretch): look for it.
+                outside, ratio_out = _axis_gap(params, P, start, outside)
+                if not abs(ratio_out) > 1.0:
+                    continue
             inside = start
             h_in = abs(_axis_ratio(params, P, inside)[0]) - 1.0
             h_out = abs(ratio_out) - 1.0

@@ -101,6 +101,9 @@ _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 1441)
 _AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid is resampled
 _AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
 _AXIS_ITERATIONS = 60
+# Golden-section steps looking for a tangency gap inside a grid cell whose far end is
+# undefined for another reason (out of reach): _axis_gap.
+_AXIS_GAP_ITERATIONS = 48
 _PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
 _PSI_POINTS = 101        # grid of the signed elbow angle across a reach boundary
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -645,6 +648,33 @@ def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=_PSI_POINTS
     return found
 
 
+def _axis_gap(geom, pose, inside, outside):
+    """
+    Find where |ratio| is largest between ``inside`` and ``outside`` (arrays of theta1).
+
+    A row of the axis search can end inside a grid cell at a tangency (|ratio| = 1) whose
+    gap closes again before the cell's far end, where the arm is out of reach instead (C
+    near axis 1 at full stretch). Golden section on |ratio|, stopping once every entry has
+    found a point of the gap. :return: (theta1, ratio there), arrays.
+    """
+    a, b = np.minimum(inside, outside), np.maximum(inside, outside)
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    hc = np.abs(_axis_ratio(geom, pose, c)[0])
+    hd = np.abs(_axis_ratio(geom, pose, d)[0])
+    for _ in range(_AXIS_GAP_ITERATIONS):
+        if np.all((hc > 1.0) | (hd > 1.0)):
+            break
+        left = hc > hd
+        a, b = np.where(left, a, c), np.where(left, d, b)
+        c_new = np.where(left, b - _GOLDEN * (b - a), d)
+        d_new = np.where(left, c, a + _GOLDEN * (b - a))
+        h_new = np.abs(_axis_ratio(geom, pose, np.where(left, c_new, d_new))[0])
+        hc, hd = np.where(left, h_new, hd), np.where(left, hc, h_new)
+        c, d = c_new, d_new
+    x = np.where(hc > hd, c, d)
+    return x, _axis_ratio(geom, pose, x)[0]
+
+
 def _scan_axis(geom, pose, lo, hi):
     """
     Solutions whose C lies within ``_AXIS_NEAR`` of axis 1, for theta6 in [lo, hi].
@@ -689,6 +719,13 @@ def _scan_axis(geom, pose, lo, hi):
         inside = np.where(fin[tr, tc], grid[tc], grid[tc + 1])
         outside = np.where(fin[tr, tc], grid[tc + 1], grid[tc])
         ratio_out = _axis_ratio(geom, pose, outside)[0]
+        gap = ~(np.abs(ratio_out) > 1.0)
+        if np.any(gap):
+            # The far end may be undefined for another reason with a tangency gap between.
+            x, ratio_gap = _axis_gap(geom, pose, inside[gap], outside[gap])
+            found = np.abs(ratio_gap) > 1.0
+            outside[np.flatnonzero(gap)[found]] = x[found]
+            ratio_out[np.flatnonzero(gap)[found]] = ratio_gap[found]
         tangent = np.abs(ratio_out) > 1.0
         tr, inside, outside = tr[tangent], inside[tangent], outside[tangent]
         f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
