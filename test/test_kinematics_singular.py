@@ -625,6 +625,28 @@ def test_axis_search_closes_a_tangency_gap_inside_a_grid_cell(monkeypatch, name)
         assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
 
 
+#: DH angles (paper arm) with C 1e-3 m from axis 1 and the elbow 1e-4 rad past full stretch.
+#: theta1's plane touches C's circle 1.8e-4 rad before the arm stops reaching along the
+#: other root, inside one grid cell: no grid column saw that root defined, its reach
+#: boundary was never searched, and ik_all and ik missed the source (the nearest row 0.27 rad
+#: away). Found by a hunt over fresh seeds of stretch_on_axis.
+TANGENCY_THEN_REACH_IN_A_CELL = [-1.4297835170859188, 1.6620843569663528, -1.3232149675460234,
+                                 -1.5679262746584708, 3.0070610596421252, -2.490625932827241]
+
+
+def test_axis_search_follows_the_other_root_from_a_tangency_to_the_reach(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(TANGENCY_THEN_REACH_IN_A_CELL)
+    assert centre_distance(model, theta) == pytest.approx(1e-3, rel=1e-6)
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        assert near(model.ik_all(T, within_limits=False), q) < 1e-9, compiled
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
     """

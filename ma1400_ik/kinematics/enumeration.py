@@ -1983,6 +1983,8 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     ends = np.empty((2, G), dtype=np.int64)
     n_ends = np.zeros(2, dtype=np.int64)
     turns = np.empty(G, dtype=np.int64)
+    h = _AXIS_THETA1[1] - _AXIS_THETA1[0]
+    window = _window_test(lo, hi)
     for row in range(4):
         # Each test starts with a comparison that NaN fails: an undefined column costs one.
         for j in range(G - 1):
@@ -2075,10 +2077,22 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 else:
                     b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
                 nb += 1
+            if row % 2 == 0:
+                # The other root goes on from the tangency and may leave the reach before
+                # the next grid column (C near axis 1 near full stretch): no column sees
+                # it defined, so its reach boundary is searched from here.
+                other = -_AXIS_ROOTS[row]
+                k_t = _axis_reach_in(params, P, math.cos(inside), math.sin(inside), other,
+                                     window)
+                k_s = _axis_reach_in(params, P, math.cos(start), math.sin(start), other,
+                                     window)
+                if abs(k_t) <= _REACH and abs(k_s) > _REACH:     # both finite (NaN fails)
+                    n = _axis_reach_boundary(params, P, inside, start, other, lo, hi, h,
+                                             theta, branch, n)
+                    if n < 0:
+                        return HANDOFF
     # Where the arm stops reaching (|K| = 1, full stretch or fold) a root's two elbows meet:
     # searched over the elbow angle (f is NaN beyond; the theta6 search does the same).
-    h = _AXIS_THETA1[1] - _AXIS_THETA1[0]
-    window = _window_test(lo, hi)
     for k in range(2):
         root = _AXIS_ROOTS[2 * k]
         for e in range(n_ends[k]):

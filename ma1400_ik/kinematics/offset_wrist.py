@@ -714,6 +714,7 @@ def _scan_axis(geom, pose, lo, hi):
     # Where the plane stops cutting the circle the two roots meet (|ratio| = 1): the curve
     # goes on along the other root. Close each such end to the tangency and bracket the
     # stretch between the last grid point and it.
+    extra = []
     tr, tc = np.nonzero(fin[:, :-1] != fin[:, 1:])
     if tr.size:
         inside = np.where(fin[tr, tc], grid[tc], grid[tc + 1])
@@ -750,6 +751,18 @@ def _scan_axis(geom, pose, lo, hi):
                       | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
                 break
         f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
+        # The other root goes on from the tangency and may leave the reach before the next
+        # grid column (C near axis 1 near full stretch): no column sees it defined, so its
+        # reach boundary is searched from here.
+        h = float(grid[1] - grid[0])
+        start_all = np.where(fin[tr, tc[tangent]], grid[tc[tangent]], grid[tc[tangent] + 1])
+        for i in np.flatnonzero(tr % 2 == 0):
+            other = -roots[tr[i], 0]
+            k_t = _axis_reach(geom, pose, np.array([inside[i]]), other, lo, hi)[0]
+            k_s = _axis_reach(geom, pose, np.array([start_all[i]]), other, lo, hi)[0]
+            if abs(k_t) <= 1.0 + 1e-12 and abs(k_s) > 1.0 + 1e-12:
+                extra += _axis_reach_boundary(geom, pose, float(inside[i]), float(start_all[i]),
+                                              other, lo, hi, h)
         ends = np.isfinite(f_end) & (f_in * np.nan_to_num(f_end) <= 0.0)
         if np.any(ends):
             start = np.where(fin[tr, tc[tangent]], grid[tc[tangent]],
@@ -763,7 +776,6 @@ def _scan_axis(geom, pose, lo, hi):
             fb = np.concatenate([fb, np.where(start <= end, fe, fs)])
     # Where the arm stops reaching (|K| = 1, full stretch or fold) the two elbows of a root
     # meet: searched over the elbow angle, as the theta6 search does.
-    extra = []
     h = float(grid[1] - grid[0])
     for k in range(0, 4, 2):
         K = _axis_reach(geom, pose, grid, roots[k, 0], lo, hi)
