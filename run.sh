@@ -35,6 +35,10 @@ setup() {
         echo "[setup] colcon build failed" >&2
         exit 1
     fi
+    # Byte-compile the installed packages: with PYTHONDONTWRITEBYTECODE set (as on this
+    # project's machines) neither the install nor an import writes .pyc files, and the
+    # node would compile its Python source at every start (about 0.2 s).
+    python -m compileall -q install > /dev/null
     # shellcheck disable=SC1091
     . install/setup.bash
     # ROS writes a log file per process: keep them inside the project.

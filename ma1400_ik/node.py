@@ -62,6 +62,8 @@ CODE_NAMES = {SolveIK.Response.SUCCESS: 'success', SolveIK.Response.NO_SOLUTION:
               SolveIK.Response.INTERNAL_ERROR: 'internal_error',
               SolveIK.Response.NOT_CONVERGED: 'not_converged'}
 
+#: The model's calls the node makes (``kernels.warm_up`` loads their kernels at start).
+NODE_CALLS = ('ik', 'ik_all', 'plan_path')
 #: Parameters that may change while the node runs; the rest are read-only.
 LIVE_PARAMETERS = tuple(name for name, spec in PARAMETERS.items() if spec.live)
 _STANDARD_PARAMETERS = ('use_sim_time', 'start_type_description_service')
@@ -104,7 +106,9 @@ class IKNode(Node):
         self.create_service(SolveIK, '~/solve_ik', self._on_solve_ik)
         self.create_service(PlanPath, '~/plan_path', self._on_plan_path)
         self.create_timer(1.0, self._publish_diagnostics)
-        kernels.warm_up(self._model)      # load the compiled kernels before the first target
+        # Load the compiled kernels of the node's calls before the first target (every array
+        # the node passes is its own C array).
+        kernels.warm_up(self._model, calls=NODE_CALLS, layouts=False)
         self.get_logger().info(
             'ready: %s solver, a5 = %.4g m, base frame %s, max_joint_step %.3g rad'
             % (self._params['solver.method'], self._model.geometry.a5,
@@ -370,7 +374,8 @@ def main(args=None):
     node = None
     code = 0
     try:
-        node = IKNode()
+        with kernels.blas_probe_skipped():
+            node = IKNode()
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not stop_requests:

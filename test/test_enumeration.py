@@ -70,10 +70,12 @@ def kernel_rows(model, T):
     T = np.ascontiguousarray(T)
     F = np.ascontiguousarray(model.flange_pose(T))
     Q = np.empty((64, 6))
-    n = enumeration.ik_all(model._kernel_params, F, T, model.home, False, Q,
-                           DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
-    assert n != enumeration.FULL
-    return None if n == enumeration.HANDOFF else Q[:n]
+    counts = np.zeros(1, dtype=np.int64)
+    done, n = enumeration.ik_all_batch(model._kernel_params, F[None], T[None], 0, model.home,
+                                       False, Q, np.empty(64, dtype=np.int64), 0, counts,
+                                       DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
+    assert done == 1                                   # it fitted
+    return None if counts[0] == enumeration.HANDOFF else Q[:n]
 
 
 def hard_configurations(model, rng, n):

@@ -345,3 +345,56 @@ def test_warm_up_compiles_what_the_first_solves_use():
     model.ik_path(np.asfortranarray(Ts), q[0], max_step=0.5)
     after = {d.__name__: len(d.signatures) for d in dispatchers}
     assert after == before
+
+
+NODE_WARM_UP_PROBE = textwrap.dedent("""
+    import sys
+    import numpy as np
+    from ma1400_ik.kinematics import enumeration, kernels, RobotModel, stretch_on_axis
+    from ma1400_ik.node import NODE_CALLS
+    model = RobotModel.builtin('ma1400')
+    with kernels.blas_probe_skipped():
+        kernels.warm_up(model, calls=NODE_CALLS, layouts=False)
+    hidden = 'scipy.linalg' in sys.modules
+    dispatchers = [v for m in (kernels, enumeration, stretch_on_axis) for v in vars(m).values()
+                   if hasattr(v, 'signatures')]
+    before = sum(len(d.signatures) for d in dispatchers)
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-1.5, 1.5, size=(12, 6))
+    Ts = model.fk(q)
+    for T, seed in zip(Ts, q):        # what the node calls, with arrays made as it makes them
+        model.ik(np.array(T), seed + 0.01)
+        model.ik(np.array(T))
+        model.ik_all(np.array(T), seed + 0.01)
+    model.plan_path(np.array(Ts[:4]), q[0], max_step=0.5)
+    after = sum(len(d.signatures) for d in dispatchers)
+    print(before, after, hidden)
+""")
+
+
+@needs_jit
+def test_the_node_warm_up_loads_what_the_node_calls():
+    # A fresh process, as the node's: after the node's warm-up, its calls load nothing more,
+    # and numba's BLAS probe did not import scipy.linalg.
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([PACKAGE_ROOT] + env.get('PYTHONPATH', '').split(
+        os.pathsep))
+    r = subprocess.run([sys.executable, '-c', NODE_WARM_UP_PROBE], env=env,
+                       capture_output=True, text=True, timeout=900, cwd='/')
+    assert r.returncode == 0, r.stderr
+    before, after, hidden = r.stdout.split()
+    assert int(before) > 0 and int(after) == int(before)
+    assert hidden == 'False'
+
+
+def test_warm_up_names_an_unknown_call():
+    with pytest.raises(ValueError, match=r"unknown calls \['solve'\]"):
+        kernels.warm_up(RobotModel.builtin('wu2015'), calls=('ik', 'solve'))
+
+
+def test_the_blas_probe_block_restores_the_modules():
+    had = 'scipy.linalg' in sys.modules
+    with kernels.blas_probe_skipped():
+        assert (sys.modules.get('scipy.linalg', 0) is None) != had
+    assert ('scipy.linalg' in sys.modules) == had
+    assert sys.modules.get('scipy.linalg', 0) is not None

@@ -46,7 +46,7 @@ from .warm import CERT_SLACK
 
 #: Returned by the kernels for a pose they leave to ``offset_wrist.solve_all``.
 HANDOFF = -1
-#: Returned by :func:`ik_all_batch` when ``Q_out`` is full (the caller grows it).
+#: Returned when ``Q_out`` is full (the caller grows it).
 FULL = -2
 
 _N = ow._N_SAMPLES
@@ -2426,28 +2426,15 @@ def _ik_all_one(params, F, T, ref, within_limits, Q_out, n, work, branch, pe, oe
 
 
 @_kernel
-def ik_all(params, F, T, ref, within_limits, Q_out, merge_tol, merge_radius, merge_noise):
-    """
-    ``RobotModel.ik_all`` of a rigid tool pose T (its flange pose F) and a finite ``ref``.
-
-    :param Q_out: ndarray (M, 6), filled with the solutions, nearest ``ref`` first.
-    :return: the number of rows, HANDOFF or FULL.
-    """
-    work = np.empty((_CAP_RAW, 6))
-    branch = np.empty((_CAP_RAW, 2))
-    pe, oe = np.empty(_CAP_RAW), np.empty(_CAP_RAW)
-    return _ik_all_one(params, F, T, ref, within_limits, Q_out, 0, work, branch, pe, oe,
-                       merge_tol, merge_radius, merge_noise)
-
-
-@_kernel
 def ik_all_batch(params, Fs, Ts, start, ref, within_limits, Q_out, index, n, counts,
                  merge_tol, merge_radius, merge_noise):
     """
-    ``ik_all`` of poses start.. of Ts (N, 4, 4), appended to Q_out (M, 6) from row n.
+    ``RobotModel.ik_all`` of poses start.. of Ts (N, 4, 4), appended to Q_out (M, 6) from row n.
 
-    ``index`` (M,) receives each row's pose index and ``counts`` (N,) each pose's row count:
-    0 for a pose that is not rigid, HANDOFF for one the caller must solve itself.
+    ``ik_all`` and ``ik_all_many`` both call it (the first with a batch of one): one entry
+    point less for a process to load. ``index`` (M,) receives each row's pose index and
+    ``counts`` (N,) each pose's row count: 0 for a pose that is not rigid, HANDOFF for one the
+    caller must solve itself.
 
     :return: (next pose, rows): the next pose is N when done, else the pose that did not fit.
     """

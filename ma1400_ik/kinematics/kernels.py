@@ -26,6 +26,7 @@ hash makes any change of the source a fresh cache. ``python -m ma1400_ik.kinemat
 --compile`` fills the cache ahead (``./run.sh setup`` runs it).
 """
 
+import contextlib
 import hashlib
 import math
 import os
@@ -924,41 +925,91 @@ def path_chain(params, Fs, Ts, start, prev, max_step, Q, ok):
 # Compilation ahead of use.
 # --------------------------------------------------------------------------------------------
 
-def warm_up(model=None):
+#: What :func:`warm_up` can load: each name is a ``RobotModel`` method (``ik`` warm and cold),
+#: and 'fallback' the kernels the numpy enumeration calls on a pose the compiled one hands
+#: off (a continuum, a spherical wrist).
+WARM_UP_CALLS = ('ik', 'ik_all', 'ik_all_many', 'ik_path', 'plan_path', 'fallback')
+
+
+def warm_up(model=None, calls=WARM_UP_CALLS, layouts=True):
     """
-    Compile (or load from the cache) every kernel for the argument types the model passes.
+    Compile (or load from the cache) the kernels for the argument types the model passes.
+
+    Loading is not free either: about 0.5 s for numba's first kernel in a process, then
+    about 0.1 s per compiled entry point. A process that uses a few calls names them.
 
     :param model: a RobotModel, or None for the built-in MA1400.
+    :param calls: the names of :data:`WARM_UP_CALLS` to load.
+    :param layouts: also the array types other than C-contiguous and writable that a caller
+        may pass (Fortran order, strided views, read-only): True for a library process,
+        False where every array is the caller's own C array (the node).
     :return: float, seconds spent.
     """
     t = time.perf_counter()
+    unknown = sorted(set(calls) - set(WARM_UP_CALLS))
+    if unknown:
+        raise ValueError('warm_up: unknown calls %s; the calls are %s'
+                         % (unknown, ', '.join(WARM_UP_CALLS)))
     if model is None:
         from .model import RobotModel
         model = RobotModel.ma1400()
     q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
     T = model.fk(q)
-    # The layouts a caller's pose may come in: C, Fortran, a strided view, read-only.
-    frozen = T.copy()
-    frozen.flags.writeable = False
     Ts = np.ascontiguousarray(model.fk(q + np.linspace(0.0, 0.01, 4)[:, None]))
-    for pose in (T, np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 0], frozen):
-        model.ik(pose, q + 0.01)
-        model.ik(pose)                                  # cold: the compiled enumeration
-        model.ik_all(pose)
-        model.ik_all(pose, q, within_limits=False)
-    model.ik_all_many(Ts)
-    model.ik(T, np.stack([q + 0.01, q], axis=-1)[:, 0])          # a strided seed (a view)
-    model.ik_path(Ts, q)
-    model.plan_path(Ts, q, max_step=0.1)
-    P = np.empty(12)
-    flange_floats(model._kernel_params, model._flange_pose(T), P)
-    branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
-    # As the numpy enumeration calls it (kernels hand it a pose they do not handle).
-    refine(model._kernel_params, P, np.ascontiguousarray(T), q + 1e-6, 1.0, 1.0, REFINE_MOVE)
-    from .stretch_on_axis import MAX_ROWS, stretch_axis_rows
-    stretch_axis_rows(model._kernel_params, P, np.ascontiguousarray(T), np.empty((MAX_ROWS, 6)),
-                      np.empty((MAX_ROWS, 2)), 0)
+    poses = [T]
+    if layouts:
+        # The layouts a caller's pose may come in: C, Fortran, a strided view, read-only.
+        frozen = T.copy()
+        frozen.flags.writeable = False
+        poses += [np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 0], frozen]
+    for pose in poses:
+        if 'ik' in calls:
+            model.ik(pose, q + 0.01)
+            model.ik(pose)                              # cold: the compiled enumeration
+        if 'ik_all' in calls:
+            model.ik_all(pose)
+            model.ik_all(pose, q, within_limits=False)
+    if 'ik' in calls and layouts:
+        model.ik(T, np.stack([q + 0.01, q], axis=-1)[:, 0])      # a strided seed (a view)
+    if 'ik_all_many' in calls:
+        model.ik_all_many(Ts)
+    if 'ik_path' in calls:
+        model.ik_path(Ts, q)
+    if 'plan_path' in calls:
+        model.plan_path(Ts, q, max_step=0.1)
+    if 'fallback' in calls:
+        P = np.empty(12)
+        flange_floats(model._kernel_params, model._flange_pose(T), P)
+        branch_slope(model._kernel_params, P, 0.1, 1.0, 1.0)
+        # As the numpy enumeration calls it.
+        refine(model._kernel_params, P, np.ascontiguousarray(T), q + 1e-6, 1.0, 1.0,
+               REFINE_MOVE)
+        from .stretch_on_axis import MAX_ROWS, stretch_axis_rows
+        stretch_axis_rows(model._kernel_params, P, np.ascontiguousarray(T),
+                          np.empty((MAX_ROWS, 6)), np.empty((MAX_ROWS, 2)), 0)
     return time.perf_counter() - t
+
+
+@contextlib.contextmanager
+def blas_probe_skipped():
+    """
+    Within this block, numba's first kernel load does not import ``scipy.linalg``.
+
+    At the first kernel load of a process numba imports its numpy implementations, and one
+    of them imports ``scipy.linalg`` (0.1-0.4 s, where scipy is installed) only to learn
+    whether ``np.dot`` may use a BLAS. The kernels use none. This is for a process that
+    compiles nothing else (the node): in another, numba's ``np.dot`` would then stay
+    unavailable to the process's own kernels. It does nothing where ``scipy.linalg`` is
+    imported already.
+    """
+    hide = 'scipy.linalg' not in sys.modules
+    if hide:
+        sys.modules['scipy.linalg'] = None    # its import raises ImportError: "no BLAS"
+    try:
+        yield
+    finally:
+        if hide and sys.modules.get('scipy.linalg', 0) is None:
+            del sys.modules['scipy.linalg']
 
 
 def main(argv=None):

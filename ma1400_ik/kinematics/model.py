@@ -211,15 +211,20 @@ class RobotModel:
             if not kernels.is_rigid(T) or _not_finite(ref):
                 return np.zeros((0, 6))
             F = T if self._plain else np.ascontiguousarray(self._flange_pose(T))
+            # The batch kernel on a batch of one: one compiled entry point for both calls
+            # (each one the node loads at start costs it about 0.1 s).
+            counts = np.zeros(1, dtype=np.int64)
             rows = 64
             while True:
                 Q = np.empty((rows, 6))
-                n = enumeration.ik_all(self._kernel_params, F, T, ref, within_limits, Q,
-                                       DUPLICATE_TOLERANCE, MERGE_RADIUS, MERGE_NOISE)
-                if n != enumeration.FULL:
+                done, n = enumeration.ik_all_batch(
+                    self._kernel_params, F[None], T[None], 0, ref, within_limits, Q,
+                    np.empty(rows, dtype=np.int64), 0, counts, DUPLICATE_TOLERANCE,
+                    MERGE_RADIUS, MERGE_NOISE)
+                if done == 1:
                     break
                 rows *= 4
-            if n >= 0:
+            if counts[0] != enumeration.HANDOFF:
                 return Q[:n]
         elif rigid_problem(T) is not None or _not_finite(ref):
             return np.zeros((0, 6))
