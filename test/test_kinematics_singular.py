@@ -647,6 +647,35 @@ def test_axis_search_follows_the_other_root_from_a_tangency_to_the_reach(monkeyp
     assert judge(model, theta) == []
 
 
+#: DH angles (paper arm) with C 1e-9 m from axis 1 and theta5 = 0. Three roots lie 0.007
+#: rad apart in theta1, and theta1's plane stops cutting C's circle for 3.5e-5 rad between
+#: two of them, inside one grid cell whose columns are both defined. One row changes sign
+#: across that cell, but its root sits 5e-6 rad past the gap, and the bracket's Illinois
+#: ended in the gap: ik_all missed the root (its nearest row 7.3e-3 rad away). Found by a
+#: hunt over fresh seeds of the axis family.
+BRACKET_ACROSS_A_TANGENCY_GAP = [1.3444521050620306, 2.0308614124274014, -1.9936085694856613,
+                                 -1.5634842051813007, 0.0, 0.9748689781872137]
+
+
+def test_axis_search_splits_a_bracket_across_a_tangency_gap(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(BRACKET_ACROSS_A_TANGENCY_GAP)
+    assert centre_distance(model, theta) < 2e-9
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    ref = reference_solutions(model, T, singular=True)
+    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] - 1.337)) < 0.01])
+    assert len(there) == 3
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        S = model.ik_all(T, within_limits=False)
+        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
+        pe, oe = pose_errors(model.fk(S), T)
+        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
     """

@@ -1615,6 +1615,41 @@ def _axis_gap(params, P, inside, outside):
 
 
 @_kernel
+def _axis_tangency(params, P, inside, outside, ratio_out):
+    """
+    Close [inside, outside] to the tangency between them (``offset_wrist._axis_tangency``).
+
+    ``inside`` is a theta1 whose plane cuts C's circle (|ratio| <= 1), ``outside`` one whose
+    plane misses it (its ratio ``ratio_out``). Illinois on |ratio| - 1, which is smooth
+    there. :return: the last theta1 found inside, within 1e-15 of the tangency in |ratio| or
+    to rounding in theta1.
+    """
+    h_in = abs(_axis_ratio(params, P, inside)[0]) - 1.0
+    h_out = abs(ratio_out) - 1.0
+    side = 0.0
+    for _ in range(ow._AXIS_ITERATIONS):
+        denom = h_out - h_in
+        x = ((inside * h_out - outside * h_in) / denom if denom != 0.0
+             else 0.5 * (inside + outside))
+        if not (x - inside) * (x - outside) < 0.0:
+            x = 0.5 * (inside + outside)
+        hx = abs(_axis_ratio(params, P, x)[0]) - 1.0
+        if hx <= 0.0:
+            inside, h_in = x, hx
+            if side > 0.0:
+                h_out *= 0.5
+            side = 1.0
+        else:
+            outside, h_out = x, hx
+            if side < 0.0:
+                h_in *= 0.5
+            side = -1.0
+        if h_in >= -1e-15 or abs(outside - inside) <= 4e-16 * max(1.0, abs(inside)):
+            break
+    return inside
+
+
+@_kernel
 def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta, use_phi=False,
                 phi=0.0):
     """
@@ -2044,29 +2079,7 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 outside, ratio_out = _axis_gap(params, P, start, outside)
                 if not abs(ratio_out) > 1.0:
                     continue
-            inside = start
-            h_in = abs(_axis_ratio(params, P, inside)[0]) - 1.0
-            h_out = abs(ratio_out) - 1.0
-            side = 0.0
-            for _ in range(ow._AXIS_ITERATIONS):
-                denom = h_out - h_in
-                x = ((inside * h_out - outside * h_in) / denom if denom != 0.0
-                     else 0.5 * (inside + outside))
-                if not (x - inside) * (x - outside) < 0.0:
-                    x = 0.5 * (inside + outside)
-                hx = abs(_axis_ratio(params, P, x)[0]) - 1.0
-                if hx <= 0.0:
-                    inside, h_in = x, hx
-                    if side > 0.0:
-                        h_out *= 0.5
-                    side = 1.0
-                else:
-                    outside, h_out = x, hx
-                    if side < 0.0:
-                        h_in *= 0.5
-                    side = -1.0
-                if h_in >= -1e-15 or abs(outside - inside) <= 4e-16 * max(1.0, abs(inside)):
-                    break
+            inside = _axis_tangency(params, P, start, outside, ratio_out)
             f_end = _axis_f(params, P, inside, row, lo, hi, scratch)
             if math.isfinite(f_end) and f_in * f_end <= 0.0:
                 if nb == cap:
@@ -2112,15 +2125,65 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 return HANDOFF
     for i in range(nb):
         row = b_row[i]
-        x = _illinois(params, P, b_a[i], b_b[i], b_fa[i], b_fb[i], True, float(row), 0.0, lo,
-                      hi, scratch, ow._AXIS_ITERATIONS)
-        if n == _CAP_RAW:
+        m = _axis_close(params, P, b_a[i], b_b[i], b_fa[i], b_fb[i], row, lo, hi, scratch,
+                        theta, branch, n)
+        if m == n:
+            # A bracket that does not close may straddle a tangency gap inside its cell: the
+            # plane stops cutting C's circle and cuts it again before the next column (C near
+            # axis 1 with theta5 near 0), and f is undefined between.
+            m = _axis_split(params, P, b_a[i], b_b[i], b_fa[i], b_fb[i], row, lo, hi, scratch,
+                            theta, branch, n)
+        if m < 0:
             return HANDOFF
-        fx, t6, radial = _axis_point(params, P, x, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo,
-                                     hi, True, theta[n])
-        if math.isfinite(fx) and abs(fx) < 1e-9:
-            branch[n, 0], branch[n, 1] = radial, _AXIS_ELBOWS[row]
-            n += 1
+        n = m
+    return n
+
+
+@_kernel
+def _axis_close(params, P, a, b, fa, fb, row, lo, hi, scratch, theta, branch, n):
+    """
+    Close one bracket [a, b] of axis-search row ``row`` and append its root if it is one.
+
+    :return: the new row count (n where the closed point is no root), or HANDOFF.
+    """
+    x = _illinois(params, P, a, b, fa, fb, True, float(row), 0.0, lo, hi, scratch,
+                  ow._AXIS_ITERATIONS)
+    if n == _CAP_RAW:
+        return HANDOFF
+    fx, t6, radial = _axis_point(params, P, x, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo, hi,
+                                 True, theta[n])
+    if math.isfinite(fx) and abs(fx) < 1e-9:
+        branch[n, 0], branch[n, 1] = radial, _AXIS_ELBOWS[row]
+        n += 1
+    return n
+
+
+@_kernel
+def _axis_split(params, P, a, b, fa, fb, row, lo, hi, scratch, theta, branch, n):
+    """
+    Split a bracket of row ``row`` at a tangency gap inside it (``offset_wrist._axis_split``).
+
+    Where |ratio| exceeds 1 somewhere in [a, b] (:func:`_axis_gap`), each end is closed to
+    the gap's edge on its side (:func:`_axis_tangency`), and each side whose values change
+    sign is closed as a bracket of its own. :return: the new row count, or HANDOFF.
+    """
+    x_gap, ratio_gap = _axis_gap(params, P, a, b)
+    if not abs(ratio_gap) > 1.0:
+        return n
+    for side in range(2):
+        start, f_start = (a, fa) if side == 0 else (b, fb)
+        edge = _axis_tangency(params, P, start, x_gap, ratio_gap)
+        f_edge = _axis_f(params, P, edge, row, lo, hi, scratch)
+        if not (math.isfinite(f_edge) and f_start * f_edge <= 0.0):
+            continue
+        if start <= edge:
+            n = _axis_close(params, P, start, edge, f_start, f_edge, row, lo, hi, scratch,
+                            theta, branch, n)
+        else:
+            n = _axis_close(params, P, edge, start, f_edge, f_start, row, lo, hi, scratch,
+                            theta, branch, n)
+        if n < 0:
+            return n
     return n
 
 

@@ -730,26 +730,7 @@ def _scan_axis(geom, pose, lo, hi):
         tangent = np.abs(ratio_out) > 1.0
         tr, inside, outside = tr[tangent], inside[tangent], outside[tangent]
         f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
-        # Illinois on |ratio| - 1 (smooth there), keeping the end where the plane cuts.
-        h_in = np.abs(_axis_ratio(geom, pose, inside)[0]) - 1.0
-        h_out = np.abs(ratio_out[tangent]) - 1.0
-        side = np.zeros(inside.shape)
-        for _ in range(_AXIS_ITERATIONS):
-            denom = h_out - h_in
-            x = np.where(denom != 0.0, (inside * h_out - outside * h_in)
-                         / np.where(denom != 0.0, denom, 1.0), 0.5 * (inside + outside))
-            between = (x - inside) * (x - outside) < 0.0
-            x = np.where(between, x, 0.5 * (inside + outside))
-            hx = np.abs(_axis_ratio(geom, pose, x)[0]) - 1.0
-            cut = hx <= 0.0
-            inside, h_in = np.where(cut, x, inside), np.where(cut, hx, h_in)
-            outside, h_out = np.where(cut, outside, x), np.where(cut, h_out, hx)
-            h_out = np.where(cut & (side > 0), 0.5 * h_out, h_out)
-            h_in = np.where(~cut & (side < 0), 0.5 * h_in, h_in)
-            side = np.where(cut, 1.0, -1.0)
-            if np.all((h_in >= -1e-15)
-                      | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
-                break
+        inside = _axis_tangency(geom, pose, inside, outside, ratio_out[tangent])
         f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
         # The other root goes on from the tangency and may leave the reach before the next
         # grid column (C near axis 1 near full stretch): no column sees it defined, so its
@@ -789,14 +770,17 @@ def _scan_axis(geom, pose, lo, hi):
         return np.zeros((0, 6)), np.zeros((0, 2))
     if row.size == 0:
         return np.array([e[0] for e in extra]), np.array([e[1] for e in extra])
-    root, elbow = roots[row, 0], elbows[row, 0]
-
-    def evaluate(t):
-        fx = _axis_values(geom, pose, t, root, elbow, lo, hi)[0]
-        return np.where(np.isfinite(fx), fx, 0.0)
-    x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
-    f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
-    good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+    x, t6, elbow, good = _axis_close(geom, pose, a, b, fa, fb, row, lo, hi)
+    if not good.all():
+        # A bracket that does not close may straddle a tangency gap inside its cell (the
+        # plane stops cutting C's circle and cuts it again before the next column: C near
+        # axis 1 with theta5 near 0): split it at the gap.
+        bad = ~good
+        split = _axis_split(geom, pose, a[bad], b[bad], fa[bad], fb[bad], row[bad], lo, hi)
+        if split[0].size:
+            x2, t62, elbow2, good2 = _axis_close(geom, pose, *split, lo, hi)
+            x, t6 = np.concatenate([x, x2]), np.concatenate([t6, t62])
+            elbow, good = np.concatenate([elbow, elbow2]), np.concatenate([good, good2])
     if not good.any() and not extra:
         return np.zeros((0, 6)), np.zeros((0, 2))
     x, t6, elbow = x[good], t6[good], elbow[good]
@@ -807,6 +791,82 @@ def _scan_axis(geom, pose, lo, hi):
         theta = np.concatenate([theta.reshape(-1, 6), [e[0] for e in extra]])
         branch = np.concatenate([branch.reshape(-1, 2), [e[1] for e in extra]])
     return theta, branch
+
+
+def _axis_close(geom, pose, a, b, fa, fb, row, lo, hi):
+    """
+    Close brackets [a, b] of axis-search rows ``row`` (arrays) by the Illinois method.
+
+    :return: (theta1, t6, elbow, good): the closed points, their theta6 and elbow signs, and
+        which of them are roots (|f| < 1e-9).
+    """
+    root, elbow = _AXIS_ROOTS[row, 0], _AXIS_ELBOWS[row, 0]
+
+    def evaluate(t):
+        fx = _axis_values(geom, pose, t, root, elbow, lo, hi)[0]
+        return np.where(np.isfinite(fx), fx, 0.0)
+    x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
+    f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
+    good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+    return x, t6, elbow, good
+
+
+def _axis_tangency(geom, pose, inside, outside, ratio_out):
+    """
+    Close each [inside, outside] (arrays of theta1) to the tangency between them.
+
+    ``inside``'s plane cuts C's circle (|ratio| <= 1) and ``outside``'s misses it (ratio
+    ``ratio_out``). Illinois on |ratio| - 1, which is smooth there. :return: the last theta1
+    found inside each, within 1e-15 of the tangency in |ratio| or to rounding in theta1.
+    """
+    h_in = np.abs(_axis_ratio(geom, pose, inside)[0]) - 1.0
+    h_out = np.abs(ratio_out) - 1.0
+    side = np.zeros(inside.shape)
+    for _ in range(_AXIS_ITERATIONS):
+        denom = h_out - h_in
+        x = np.where(denom != 0.0, (inside * h_out - outside * h_in)
+                     / np.where(denom != 0.0, denom, 1.0), 0.5 * (inside + outside))
+        between = (x - inside) * (x - outside) < 0.0
+        x = np.where(between, x, 0.5 * (inside + outside))
+        hx = np.abs(_axis_ratio(geom, pose, x)[0]) - 1.0
+        cut = hx <= 0.0
+        inside, h_in = np.where(cut, x, inside), np.where(cut, hx, h_in)
+        outside, h_out = np.where(cut, outside, x), np.where(cut, h_out, hx)
+        h_out = np.where(cut & (side > 0), 0.5 * h_out, h_out)
+        h_in = np.where(~cut & (side < 0), 0.5 * h_in, h_in)
+        side = np.where(cut, 1.0, -1.0)
+        if np.all((h_in >= -1e-15)
+                  | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
+            break
+    return inside
+
+
+def _axis_split(geom, pose, a, b, fa, fb, row, lo, hi):
+    """
+    Split brackets of the axis search at a tangency gap inside them (arrays).
+
+    Where |ratio| exceeds 1 somewhere in [a, b] (:func:`_axis_gap`), each end is closed to
+    the gap's edge on its side (:func:`_axis_tangency`); each side whose values change sign
+    is a bracket of its own. :return: (a, b, fa, fb, row) of those brackets.
+    """
+    x_gap, ratio_gap = _axis_gap(geom, pose, a, b)
+    found = np.abs(ratio_gap) > 1.0
+    if not found.any():
+        return a[:0], b[:0], fa[:0], fb[:0], row[:0]
+    out = [[] for _ in range(5)]
+    for start, f_start in ((a, fa), (b, fb)):
+        s, fs, r = start[found], f_start[found], row[found]
+        edge = _axis_tangency(geom, pose, s, x_gap[found], ratio_gap[found])
+        f_edge = _axis_values(geom, pose, edge, _AXIS_ROOTS[r, 0], _AXIS_ELBOWS[r, 0], lo,
+                              hi)[0]
+        keep = np.isfinite(f_edge) & (fs * np.nan_to_num(f_edge) <= 0.0)
+        first = s[keep] <= edge[keep]
+        for k, v in enumerate((np.where(first, s[keep], edge[keep]),
+                               np.where(first, edge[keep], s[keep]),
+                               np.where(first, fs[keep], f_edge[keep]),
+                               np.where(first, f_edge[keep], fs[keep]), r[keep])):
+            out[k].append(v)
+    return tuple(np.concatenate(v) for v in out)
 
 
 def _axis_reach(geom, pose, theta1, root, lo, hi):
