@@ -126,7 +126,7 @@ def measure(label, cmd, Ts, runs, service_calls, model):
     return results, calls
 
 
-def start_to_ready(cmd, runs=3):
+def start_to_ready(cmd, runs=7):
     """
     Start the node ``runs`` times; return the seconds from process start to its 'ready' log.
 
