@@ -38,7 +38,10 @@ setup() {
     # Byte-compile the installed packages: with PYTHONDONTWRITEBYTECODE set (as on this
     # project's machines) neither the install nor an import writes .pyc files, and the
     # node would compile its Python source at every start (about 0.2 s).
-    python -m compileall -q install > /dev/null
+    if ! python -m compileall -q install; then
+        echo '[setup] byte-compiling install/ failed' >&2
+        exit 1
+    fi
     # shellcheck disable=SC1091
     . install/setup.bash
     # ROS writes a log file per process: keep them inside the project.

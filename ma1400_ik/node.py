@@ -62,8 +62,10 @@ CODE_NAMES = {SolveIK.Response.SUCCESS: 'success', SolveIK.Response.NO_SOLUTION:
               SolveIK.Response.INTERNAL_ERROR: 'internal_error',
               SolveIK.Response.NOT_CONVERGED: 'not_converged'}
 
-#: The model's calls the node makes (``kernels.warm_up`` loads their kernels at start).
-NODE_CALLS = ('ik', 'ik_all', 'plan_path')
+#: The model's calls the node makes (``kernels.warm_up`` loads their kernels at start), and
+#: the kernels of the numpy enumeration, which answers the poses the compiled one hands off
+#: (a continuum, a spherical wrist): none of them may stall a stream by loading.
+NODE_CALLS = ('ik', 'ik_all', 'plan_path', 'fallback')
 #: Parameters that may change while the node runs; the rest are read-only.
 LIVE_PARAMETERS = tuple(name for name, spec in PARAMETERS.items() if spec.live)
 _STANDARD_PARAMETERS = ('use_sim_time', 'start_type_description_service')

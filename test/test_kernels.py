@@ -350,14 +350,15 @@ def test_warm_up_compiles_what_the_first_solves_use():
 NODE_WARM_UP_PROBE = textwrap.dedent("""
     import sys
     import numpy as np
-    from ma1400_ik.kinematics import enumeration, kernels, RobotModel, stretch_on_axis
+    from ma1400_ik.kinematics import (enumeration, kernels, planning, RobotModel,
+                                      stretch_on_axis)
     from ma1400_ik.node import NODE_CALLS
     model = RobotModel.builtin('ma1400')
     with kernels.blas_probe_skipped():
         kernels.warm_up(model, calls=NODE_CALLS, layouts=False)
     hidden = 'scipy.linalg' in sys.modules
-    dispatchers = [v for m in (kernels, enumeration, stretch_on_axis) for v in vars(m).values()
-                   if hasattr(v, 'signatures')]
+    dispatchers = [v for m in (kernels, enumeration, stretch_on_axis, planning)
+                   for v in vars(m).values() if hasattr(v, 'signatures')]
     before = sum(len(d.signatures) for d in dispatchers)
     rng = np.random.default_rng(11)
     q = rng.uniform(-1.5, 1.5, size=(12, 6))
@@ -392,9 +393,24 @@ def test_warm_up_names_an_unknown_call():
         kernels.warm_up(RobotModel.builtin('wu2015'), calls=('ik', 'solve'))
 
 
-def test_the_blas_probe_block_restores_the_modules():
-    had = 'scipy.linalg' in sys.modules
+def test_the_blas_probe_block_hides_scipy_linalg_and_restores_the_modules(monkeypatch):
+    # As in the node's process, where nothing has imported scipy.linalg yet.
+    monkeypatch.delitem(sys.modules, 'scipy.linalg', raising=False)
     with kernels.blas_probe_skipped():
-        assert (sys.modules.get('scipy.linalg', 0) is None) != had
-    assert ('scipy.linalg' in sys.modules) == had
-    assert sys.modules.get('scipy.linalg', 0) is not None
+        assert sys.modules['scipy.linalg'] is None
+        with pytest.raises(ImportError):
+            import scipy.linalg  # noqa: F401
+        with kernels.blas_probe_skipped():            # nested: the outer block restores
+            assert sys.modules['scipy.linalg'] is None
+        assert sys.modules['scipy.linalg'] is None
+    assert 'scipy.linalg' not in sys.modules
+    with pytest.raises(RuntimeError):
+        with kernels.blas_probe_skipped():
+            raise RuntimeError('inside')
+    assert 'scipy.linalg' not in sys.modules
+    # Where it is imported already, the block leaves it alone.
+    sentinel = object()
+    monkeypatch.setitem(sys.modules, 'scipy.linalg', sentinel)
+    with kernels.blas_probe_skipped():
+        assert sys.modules['scipy.linalg'] is sentinel
+    assert sys.modules['scipy.linalg'] is sentinel
