@@ -537,13 +537,12 @@ def test_stretch_and_axis_at_once(name):
 #: (``reference_ik.polish``, at 40 digits): refined in double precision only, they stopped up
 #: to 1e-4 rad from a root along the curved valley of solutions to rounding there, and 3 of
 #: the 4 defects of each arm were that alone. One of each was a root ik_all missed (fixed:
-#: test_axis_search_closes_a_tangency_gap_inside_a_grid_cell). The two left (real arm), at
-#: C on axis 1 and 1e-9 m from it with the elbow 1e-7 rad past stretch:
-#: - a root where the plane of theta1 just touches C's circle (theta4 = -pi/2), which f
-#:   reaches only at the touching point, 0.031 rad from the nearest row;
-#: - a pair of roots 5.4e-5 rad apart in one valley, where ik_all keeps one row and the
-#:   reference's rule two.
-STRETCH_AND_AXIS_DEFECTS = {'paper': 0, 'real': 2}
+#: test_axis_search_closes_a_tangency_gap_inside_a_grid_cell), and one a root next to a
+#: tangency where f is steep to rounding (fixed: test_axis_search_takes_a_root_closed_to_rounding).
+#: The one left (real arm), at C 1e-9 m from axis 1 with the elbow 1e-7 rad past stretch: a
+#: pair of roots 5.4e-5 rad apart in one valley, where ik_all keeps one row and the
+#: reference's rule two.
+STRETCH_AND_AXIS_DEFECTS = {'paper': 0, 'real': 1}
 
 
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
@@ -670,6 +669,36 @@ def test_axis_search_splits_a_bracket_across_a_tangency_gap(monkeypatch):
         monkeypatch.setattr(kernels, 'ENABLED', compiled)
         S = model.ik_all(T, within_limits=False)
         assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
+        pe, oe = pose_errors(model.fk(S), T)
+        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
+#: DH angles (real arm) with C on axis 1 and the elbow 1e-7 rad past full stretch, a pose of
+#: test_stretch_and_axis_family. C's circle passes through the axis, and the plane of
+#: theta1 = -0.23537 is tangent to it there. One root, 2.3e-6 rad from that tangency in
+#: theta1, has the elbow 5.8e-4 rad from stretch: f is so steep there that neighbouring
+#: floats of theta1 give f of -1.2e-9 and +5.5e-10, and the bracket's Illinois ended on one
+#: above the 1e-9 a closed point must reach. ik_all missed the root (0.031 rad from every
+#: row).
+ROOT_CLOSED_TO_ROUNDING = [-0.29143850166150154, -1.6878382537486312, -1.2679115584199252,
+                           -1.5156859466096826, -1.9610436418255088, 1.0713489052994616]
+
+
+def test_axis_search_takes_a_root_closed_to_rounding(monkeypatch):
+    model = geometry('real')
+    theta = np.array(ROOT_CLOSED_TO_ROUNDING)
+    assert centre_distance(model, theta) < 1e-15
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    ref = reference_solutions(model, T, singular=True)
+    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] + 0.23537)) < 1e-3])
+    assert len(there) == 1
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        S = model.ik_all(T, within_limits=False)
+        assert near(S, there[0]) <= SINGULAR_Q_TOL, compiled
         pe, oe = pose_errors(model.fk(S), T)
         assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
     monkeypatch.setattr(kernels, 'ENABLED', True)

@@ -2152,10 +2152,26 @@ def _axis_close(params, P, a, b, fa, fb, row, lo, hi, scratch, theta, branch, n)
         return HANDOFF
     fx, t6, radial = _axis_point(params, P, x, _AXIS_ROOTS[row], _AXIS_ELBOWS[row], lo, hi,
                                  True, theta[n])
-    if math.isfinite(fx) and abs(fx) < 1e-9:
-        branch[n, 0], branch[n, 1] = radial, _AXIS_ELBOWS[row]
-        n += 1
-    return n
+    if not math.isfinite(fx):
+        return n
+    if not abs(fx) < 1e-9:
+        # Where f is steep to rounding in theta1 (a root next to a tangency near full
+        # stretch) the closed point's value is the rounding of f there: a sign change
+        # within the bracket's last width is a root all the same (its row is FK-verified).
+        if not abs(fx) < ow._AXIS_ROUNDED:
+            return n
+        step = ow._AXIS_ROUNDING_WIDTH * max(1.0, abs(x)) / ow._AXIS_ROUNDING_STEPS
+        changes = False
+        for k in range(1, ow._AXIS_ROUNDING_STEPS + 1):
+            for sign in (-1.0, 1.0):
+                if _axis_f(params, P, x + sign * k * step, row, lo, hi, scratch) * fx <= 0.0:
+                    changes = True                          # NaN fails
+            if changes:
+                break
+        if not changes:
+            return n
+    branch[n, 0], branch[n, 1] = radial, _AXIS_ELBOWS[row]
+    return n + 1
 
 
 @_kernel

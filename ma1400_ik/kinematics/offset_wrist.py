@@ -101,6 +101,13 @@ _AXIS_THETA1 = np.linspace(-np.pi, np.pi, 1441)
 _AXIS_DIP = 1e-2         # a local minimum of |f| below this on the theta1 grid is resampled
 _AXIS_FINE = np.linspace(-1.0, 1.0, 129) * (_AXIS_THETA1[1] - _AXIS_THETA1[0])
 _AXIS_ITERATIONS = 60
+#: An axis-search bracket closed to rounding is a root where f still reaches this (|f|) but
+#: changes sign across the bracket's last width (see ``_axis_close``).
+_AXIS_ROUNDED = 1e-6
+#: ... sampled at this many points on each side of the closed point, over the width (times
+#: max(1, |theta1|)) at which the Illinois method stops.
+_AXIS_ROUNDING_STEPS = 8
+_AXIS_ROUNDING_WIDTH = 4e-16
 # Golden-section steps looking for a tangency gap inside a grid cell whose far end is
 # undefined for another reason (out of reach): _axis_gap.
 _AXIS_GAP_ITERATIONS = 48
@@ -807,7 +814,17 @@ def _axis_close(geom, pose, a, b, fa, fb, row, lo, hi):
         return np.where(np.isfinite(fx), fx, 0.0)
     x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
     f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
-    good = np.isfinite(f) & (np.abs(np.nan_to_num(f, nan=1.0)) < 1e-9)
+    f = np.nan_to_num(f, nan=1.0)
+    # Where f is steep to rounding in theta1 (a root next to a tangency near full stretch)
+    # the closed point's value is the rounding of f there: a sign change within the
+    # bracket's last width is a root all the same (its row is FK-verified).
+    step = _AXIS_ROUNDING_WIDTH * np.maximum(1.0, np.abs(x)) / _AXIS_ROUNDING_STEPS
+    changes = np.zeros(x.shape, dtype=bool)
+    for k in range(1, _AXIS_ROUNDING_STEPS + 1):
+        for sign in (-1.0, 1.0):
+            fk = _axis_values(geom, pose, x + sign * k * step, root, elbow, lo, hi)[0]
+            changes |= fk * f <= 0.0                                   # NaN: no change
+    good = (np.abs(f) < 1e-9) | ((np.abs(f) < _AXIS_ROUNDED) & changes)
     return x, t6, elbow, good
 
 
