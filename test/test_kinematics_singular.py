@@ -675,6 +675,34 @@ def test_axis_search_splits_a_bracket_across_a_tangency_gap(monkeypatch):
     assert judge(model, theta) == []
 
 
+#: DH angles (paper arm) with C 1e-7 m from axis 1 and theta5 = pi. Three roots lie 0.008 rad
+#: apart in theta1; the middle one (theta4 = -pi/2) sits at the edge of a tangency gap 2e-4
+#: rad wide, which lies whole inside one grid cell: every row is defined at both of its
+#: columns and none changes sign across it, so no bracket and no end saw the root (its
+#: nearest row 8e-3 rad away). Found by a hunt over fresh seeds of the axis family.
+WHOLE_GAP_IN_A_CELL = [-2.51457084929285, 2.3830275169287445, -2.599371745402273,
+                       -1.5789289558845838, 3.141592653589793, -1.1459085808300369]
+
+
+def test_axis_search_brackets_both_sides_of_a_gap_inside_a_cell(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(WHOLE_GAP_IN_A_CELL)
+    assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    ref = reference_solutions(model, T, singular=True)
+    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] + 2.506)) < 0.012])
+    assert len(there) == 3
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        S = model.ik_all(T, within_limits=False)
+        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
+        pe, oe = pose_errors(model.fk(S), T)
+        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
 #: DH angles (real arm) with C on axis 1 and the elbow 1e-7 rad past full stretch, a pose of
 #: test_stretch_and_axis_family. C's circle passes through the axis, and the plane of
 #: theta1 = -0.23537 is tangent to it there. One root, 2.3e-6 rad from that tangency in

@@ -1650,6 +1650,39 @@ def _axis_tangency(params, P, inside, outside, ratio_out):
 
 
 @_kernel
+def _axis_gap_cells(params, P, cells):
+    """
+    Find the grid cells that hold a whole tangency gap (``offset_wrist._axis_gap_cells``).
+
+    Both columns of such a cell have planes that cut C's circle, and a plane between misses
+    it (C passes just off axis 1): no row is undefined at a column, so neither the ends'
+    search nor a bracket need see it. Searched at each local maximum of |ratio| on the grid
+    near 1 (:func:`_axis_gap` over the two cells beside it). :return: their number; fills
+    ``cells`` with each one's first column.
+    """
+    G = _AXIS_THETA1.shape[0]
+    a5 = params[_I_A5]
+    r2 = np.empty(G)                    # ratio^2 at the columns (inf: no plane condition)
+    for j in range(G):
+        c1, s1 = _AXIS_C1[j], _AXIS_S1[j]
+        A = c1 * P[1] - s1 * P[0]
+        B = c1 * P[4] - s1 * P[3]
+        D = c1 * P[10] - s1 * P[9]
+        R2 = a5 * a5 * (A * A + B * B)
+        r2[j] = D * D / R2 if R2 > 0.0 else math.inf
+    near = (1.0 - ow._AXIS_GAP_NEAR) ** 2
+    n = 0
+    for j in range(1, G - 1):
+        if not (near <= r2[j] <= 1.0 and r2[j - 1] <= r2[j] and r2[j + 1] <= r2[j]):
+            continue
+        x, ratio = _axis_gap(params, P, _AXIS_THETA1[j - 1], _AXIS_THETA1[j + 1])
+        if abs(ratio) > 1.0 and n < cells.shape[0]:
+            cells[n] = j - 1 if x < _AXIS_THETA1[j] else j
+            n += 1
+    return n
+
+
+@_kernel
 def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta, use_phi=False,
                 phi=0.0):
     """
@@ -2136,6 +2169,20 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
         if m < 0:
             return HANDOFF
         n = m
+    # A cell that holds a whole tangency gap (C just off axis 1, theta5 near 0 or pi) can
+    # hold roots on either side of the gap with no sign change between its columns, where
+    # f is steep: each side of the gap is bracketed on its own (_axis_split).
+    cells = np.empty(8, dtype=np.int64)
+    for c in range(_axis_gap_cells(params, P, cells)):
+        j = cells[c]
+        for row in range(4):
+            fa, fb = f[row, j], f[row, j + 1]
+            if not fa * fb > 0.0:               # a bracket already, or undefined (NaN)
+                continue
+            n = _axis_split(params, P, _AXIS_THETA1[j], _AXIS_THETA1[j + 1], fa, fb, row,
+                            lo, hi, scratch, theta, branch, n)
+            if n < 0:
+                return HANDOFF
     return n
 
 

@@ -108,6 +108,9 @@ _AXIS_ROUNDED = 1e-6
 #: max(1, |theta1|)) at which the Illinois method stops.
 _AXIS_ROUNDING_STEPS = 8
 _AXIS_ROUNDING_WIDTH = 4e-16
+#: A local maximum of |ratio| on the theta1 grid within this of 1 is searched for a whole
+#: tangency gap inside the cells beside it (``_axis_gap_cells``).
+_AXIS_GAP_NEAR = 0.1
 # Golden-section steps looking for a tangency gap inside a grid cell whose far end is
 # undefined for another reason (out of reach): _axis_gap.
 _AXIS_GAP_ITERATIONS = 48
@@ -773,9 +776,19 @@ def _scan_axis(geom, pose, lo, hi):
             t_in, t_out = (grid[j], grid[j + 1]) if inside[j] else (grid[j + 1], grid[j])
             extra += _axis_reach_boundary(geom, pose, float(t_in), float(t_out),
                                           roots[k, 0], lo, hi, h)
-    if row.size == 0 and not extra:
-        return np.zeros((0, 6)), np.zeros((0, 2))
-    if row.size == 0:
+    # A cell that holds a whole tangency gap (C just off axis 1, theta5 near 0 or pi) can
+    # hold roots on either side of the gap with no sign change between its columns, where
+    # f is steep: each side of the gap is bracketed on its own (_axis_split).
+    cells = _axis_gap_cells(geom, pose)
+    gr, gc = np.nonzero(f[:, cells] * f[:, cells + 1] > 0.0)            # NaN fails
+    gc = cells[gc]
+    gap = _axis_split(geom, pose, grid[gc], grid[gc + 1], f[gr, gc], f[gr, gc + 1], gr, lo,
+                      hi) if gr.size else None
+    if gap is not None and gap[0].size == 0:
+        gap = None
+    if row.size == 0 and gap is None:
+        if not extra:
+            return np.zeros((0, 6)), np.zeros((0, 2))
         return np.array([e[0] for e in extra]), np.array([e[1] for e in extra])
     x, t6, elbow, good = _axis_close(geom, pose, a, b, fa, fb, row, lo, hi)
     if not good.all():
@@ -788,6 +801,10 @@ def _scan_axis(geom, pose, lo, hi):
             x2, t62, elbow2, good2 = _axis_close(geom, pose, *split, lo, hi)
             x, t6 = np.concatenate([x, x2]), np.concatenate([t6, t62])
             elbow, good = np.concatenate([elbow, elbow2]), np.concatenate([good, good2])
+    if gap is not None:
+        x2, t62, elbow2, good2 = _axis_close(geom, pose, *gap, lo, hi)
+        x, t6 = np.concatenate([x, x2]), np.concatenate([t6, t62])
+        elbow, good = np.concatenate([elbow, elbow2]), np.concatenate([good, good2])
     if not good.any() and not extra:
         return np.zeros((0, 6)), np.zeros((0, 2))
     x, t6, elbow = x[good], t6[good], elbow[good]
@@ -856,6 +873,26 @@ def _axis_tangency(geom, pose, inside, outside, ratio_out):
                   | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
             break
     return inside
+
+
+def _axis_gap_cells(geom, pose):
+    """
+    Return the first columns (int array) of the grid cells that hold a whole tangency gap.
+
+    Both columns of such a cell have planes that cut C's circle, and a plane between misses
+    it (C passes just off axis 1): no row is undefined at a column, so neither the ends'
+    search nor a bracket need see it. Searched at each local maximum of |ratio| on the grid
+    within ``_AXIS_GAP_NEAR`` of 1 (``_axis_gap`` over the two cells beside it).
+    """
+    grid = _AXIS_THETA1
+    r = np.abs(_axis_ratio(geom, pose, grid)[0])
+    j = 1 + np.flatnonzero((r[1:-1] >= 1.0 - _AXIS_GAP_NEAR) & (r[1:-1] <= 1.0)
+                           & (r[:-2] <= r[1:-1]) & (r[2:] <= r[1:-1]))
+    if j.size == 0:
+        return j
+    x, ratio = _axis_gap(geom, pose, grid[j - 1], grid[j + 1])
+    found = np.abs(ratio) > 1.0
+    return np.where(x < grid[j], j - 1, j)[found]
 
 
 def _axis_split(geom, pose, a, b, fa, fb, row, lo, hi):
