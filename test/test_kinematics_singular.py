@@ -593,6 +593,24 @@ def test_stretch_and_axis_source_and_partner(monkeypatch, name, compiled):
     assert np.all(pe + oe < 1e-14)
 
 
+def axis_roots_found(monkeypatch, model, T, theta1, width):
+    """
+    Check that both paths find the reference's roots within ``width`` of ``theta1`` (rad).
+
+    Each root must be within SINGULAR_Q_TOL of a row of ``ik_all`` on the kernels and on the
+    numpy path, and every row FK-verified. :return: those reference rows (k, 6), in q.
+    """
+    ref = reference_solutions(model, T, singular=True)
+    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] - theta1)) < width])
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        S = model.ik_all(T, within_limits=False)
+        assert all(near(S, r) <= SINGULAR_Q_TOL for r in there), compiled
+        pe, oe = pose_errors(model.fk(S), T)
+        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    return there
+
+
 #: DH angles with C 1e-7 m from axis 1 and the elbow 1e-7 rad past full stretch, a pose of
 #: test_stretch_and_axis_family. Near theta1 = 2.012 an axis-search row ends inside one
 #: grid cell at a tangency (the plane of theta1 stops cutting C's circle) whose gap closes
@@ -613,15 +631,7 @@ def test_axis_search_closes_a_tangency_gap_inside_a_grid_cell(monkeypatch, name)
     assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
     q = model.theta_to_q(theta)
     T = model.fk(q)
-    ref = reference_solutions(model, T, singular=True)
-    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] - 2.012)) < 0.01])
-    assert len(there) >= 2
-    for compiled in (True, False):
-        monkeypatch.setattr(kernels, 'ENABLED', compiled)
-        S = model.ik_all(T, within_limits=False)
-        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
-        pe, oe = pose_errors(model.fk(S), T)
-        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    assert len(axis_roots_found(monkeypatch, model, T, 2.012, 0.01)) >= 2
 
 
 #: DH angles (paper arm) with C 1e-3 m from axis 1 and the elbow 1e-4 rad past full stretch.
@@ -662,15 +672,7 @@ def test_axis_search_splits_a_bracket_across_a_tangency_gap(monkeypatch):
     assert centre_distance(model, theta) < 2e-9
     q = model.theta_to_q(theta)
     T = model.fk(q)
-    ref = reference_solutions(model, T, singular=True)
-    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] - 1.337)) < 0.01])
-    assert len(there) == 3
-    for compiled in (True, False):
-        monkeypatch.setattr(kernels, 'ENABLED', compiled)
-        S = model.ik_all(T, within_limits=False)
-        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
-        pe, oe = pose_errors(model.fk(S), T)
-        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    assert len(axis_roots_found(monkeypatch, model, T, 1.337, 0.01)) == 3
     monkeypatch.setattr(kernels, 'ENABLED', True)
     assert judge(model, theta) == []
 
@@ -690,15 +692,7 @@ def test_axis_search_brackets_both_sides_of_a_gap_inside_a_cell(monkeypatch):
     assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
     q = model.theta_to_q(theta)
     T = model.fk(q)
-    ref = reference_solutions(model, T, singular=True)
-    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] + 2.506)) < 0.012])
-    assert len(there) == 3
-    for compiled in (True, False):
-        monkeypatch.setattr(kernels, 'ENABLED', compiled)
-        S = model.ik_all(T, within_limits=False)
-        assert max(near(S, r) for r in there) <= SINGULAR_Q_TOL, compiled
-        pe, oe = pose_errors(model.fk(S), T)
-        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    assert len(axis_roots_found(monkeypatch, model, T, -2.506, 0.012)) == 3
     monkeypatch.setattr(kernels, 'ENABLED', True)
     assert judge(model, theta) == []
 
@@ -720,15 +714,7 @@ def test_axis_search_takes_a_root_closed_to_rounding(monkeypatch):
     assert centre_distance(model, theta) < 1e-15
     q = model.theta_to_q(theta)
     T = model.fk(q)
-    ref = reference_solutions(model, T, singular=True)
-    there = model.theta_to_q(ref[np.abs(wrap(ref[:, 0] + 0.23537)) < 1e-3])
-    assert len(there) == 1
-    for compiled in (True, False):
-        monkeypatch.setattr(kernels, 'ENABLED', compiled)
-        S = model.ik_all(T, within_limits=False)
-        assert near(S, there[0]) <= SINGULAR_Q_TOL, compiled
-        pe, oe = pose_errors(model.fk(S), T)
-        assert np.all(pe <= FK_TOL) and np.all(oe <= FK_TOL)
+    assert len(axis_roots_found(monkeypatch, model, T, -0.23537, 1e-3)) == 1
     monkeypatch.setattr(kernels, 'ENABLED', True)
     assert judge(model, theta) == []
 
