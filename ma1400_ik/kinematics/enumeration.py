@@ -913,7 +913,7 @@ def _illinois(params, P, lo, hi, flo, fhi, axis, u, v, w_lo, w_hi, scratch, iter
     over the theta6 window [w_lo, w_hi] (where that is undefined it counts as 0 for the
     bracket, and never as a root). :return: the last point tried.
     """
-    side = 0.0
+    side = 0
     x = 0.5 * (lo + hi)
     for _ in range(iterations):
         denom = fhi - flo
@@ -927,16 +927,7 @@ def _illinois(params, P, lo, hi, flo, fhi, axis, u, v, w_lo, w_hi, scratch, iter
         defined = math.isfinite(fx)
         if not defined:
             fx = 0.0
-        if fx * flo > 0.0:
-            lo, flo = x, fx
-            if side > 0.0:
-                fhi *= 0.5
-            side = 1.0
-        else:
-            hi, fhi = x, fx
-            if side < 0.0:
-                flo *= 0.5
-            side = -1.0
+        lo, flo, hi, fhi, side = _illinois_step(lo, flo, hi, fhi, x, fx, fx * flo > 0.0, side)
         if (defined and abs(fx) <= _F_TOL) or hi - lo <= 4e-16 * max(1.0, abs(lo)):
             break
     return x
@@ -1626,7 +1617,7 @@ def _axis_tangency(params, P, inside, outside, ratio_out):
     """
     h_in = abs(_axis_ratio(params, P, inside)[0]) - 1.0
     h_out = abs(ratio_out) - 1.0
-    side = 0.0
+    side = 0
     for _ in range(ow._AXIS_ITERATIONS):
         denom = h_out - h_in
         x = ((inside * h_out - outside * h_in) / denom if denom != 0.0
@@ -1634,16 +1625,8 @@ def _axis_tangency(params, P, inside, outside, ratio_out):
         if not (x - inside) * (x - outside) < 0.0:
             x = 0.5 * (inside + outside)
         hx = abs(_axis_ratio(params, P, x)[0]) - 1.0
-        if hx <= 0.0:
-            inside, h_in = x, hx
-            if side > 0.0:
-                h_out *= 0.5
-            side = 1.0
-        else:
-            outside, h_out = x, hx
-            if side < 0.0:
-                h_in *= 0.5
-            side = -1.0
+        inside, h_in, outside, h_out, side = _illinois_step(inside, h_in, outside, h_out, x,
+                                                            hx, hx <= 0.0, side)
         if h_in >= -1e-15 or abs(outside - inside) <= 4e-16 * max(1.0, abs(inside)):
             break
     return inside
