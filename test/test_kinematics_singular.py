@@ -719,6 +719,82 @@ def test_axis_search_takes_a_root_closed_to_rounding(monkeypatch):
     assert judge(model, theta) == []
 
 
+#: DH angles (paper arm) with C 1e-7 m from axis 1 and the elbow 1e-7 rad before full
+#: stretch, 1e-9 rad of theta5's phi (a pose of a hunt over stretch_on_axis). Near
+#: theta1 = -0.686 the plane of theta1 nearly touches C's circle, so theta6 turns about 100
+#: times as fast as theta1, and one row's theta6 leaves its window inside a grid cell. The
+#: row changes sign in that cell, past the last column where it is defined: no bracket and
+#: no end saw the root (0.023 rad from every row).
+WINDOW_END_IN_A_CELL = [-0.701657399490395, -1.6614244091275532, -1.3231149685460235,
+                        1.5863016381622952, 1.5520216206261424, -1.2972687931184697]
+
+
+def test_axis_search_brackets_a_row_up_to_its_window_end(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(WINDOW_END_IN_A_CELL)
+    assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    assert len(axis_roots_found(monkeypatch, model, T, -0.686, 1e-3)) == 1
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
+#: DH angles (paper arm) with C on axis 1 and the elbow 1e-12 rad before full stretch (a
+#: pose of a hunt over stretch_on_axis). Two roots 1.4e-3 rad apart in theta1 near
+#: theta1 = -1.7655, the elbow 0.025 rad from stretch, lie in one grid cell whose columns
+#: have f of one sign; the cell's left column is the row's last defined one (the arm is out
+#: of reach beyond), so the local minimum of |f| there was not resampled and ik_all missed
+#: both (0.26 rad from every row).
+DIP_NEXT_TO_A_ROW_END = [-2.031487371799563, -1.6614243490849634, -1.3231149675460234,
+                         -1.3123496081165062, 0.4710381492662541, 2.108832960277746]
+
+
+def test_axis_search_resamples_a_dip_next_to_a_row_end(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(DIP_NEXT_TO_A_ROW_END)
+    assert centre_distance(model, theta) < 1e-11
+    q = model.theta_to_q(theta)
+    T = model.fk(q)
+    assert len(axis_roots_found(monkeypatch, model, T, -1.7655, 2e-3)) == 2
+
+
+#: The ten reproductions of the 2026-12-22 hunt over stretch_on_axis and the axis family
+#: (DH angles), less the one fixed at once: (arm, theta). All have the elbow within 1e-5 rad
+#: of full stretch with C within 1e-7 m of axis 1, or C 1e-9 m from the axis with theta5 = 0.
+HUNT_REPRODUCTIONS = [
+    ('paper', DIP_NEXT_TO_A_ROW_END),
+    ('paper', [-0.08550198174664603, -1.6614297635488804, -1.3231049675460234,
+               1.6293665235624522, 1.8210250060105544, 1.6614453135174623]),
+    ('paper', WINDOW_END_IN_A_CELL),
+    ('paper', [1.3444521050620306, 2.0308614124274014, -1.9936085694856613,
+               -1.5634842051813007, 0.0, 0.9748689781872137]),
+    ('paper', [-2.5697725068316153, 1.6614244032295973, -1.3231150675460235,
+               1.585115583085786, -0.3476050925868601, -3.067006467582393]),
+    ('paper', [-1.6293681532834312, 1.661424402623145, -1.3231150675460235,
+               -1.7007468390434282, 3.0331902492146217, -3.0891384335262337]),
+    ('real', [-0.11613699097607455, -1.6878382545324937, -1.2679115584199252,
+              -1.2269732537820157, 1.8953013999703723, -1.6758493271750872]),
+    ('real', [-3.0022263251789547, -1.6878383581480971, -1.267911358419925,
+              -1.389648563960998, 0.532489332876783, 2.680216195530919]),
+    ('real', [0.8038782412856733, -1.6878382537486312, -1.2679115584199252,
+              1.577397976316548, 3.0109823469876194, 3.134789603885193]),
+]
+#: Judged on the kernels, as measured: the first still misses one root of a close triple
+#: (1.7e-5 rad apart, C on axis 1 at full stretch), the fifth three roots, and the last two
+#: keep a close pair or a valley's rows differently from the reference. The rest pass.
+HUNT_REPRODUCTION_DEFECTS = 4
+
+
+def test_hunt_reproductions():
+    defects = {}
+    for i, (name, theta) in enumerate(HUNT_REPRODUCTIONS):
+        bad = judge(geometry(name), np.array(theta))
+        if bad:
+            defects[i] = bad
+    assert len(defects) <= HUNT_REPRODUCTION_DEFECTS, defects
+
+
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
     """

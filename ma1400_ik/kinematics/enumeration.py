@@ -1633,6 +1633,26 @@ def _axis_tangency(params, P, inside, outside, ratio_out):
 
 
 @_kernel
+def _axis_window_edge(params, P, inside, outside, root, lo, hi, scratch):
+    """
+    Close [inside, outside] to where theta6 leaves [lo, hi] (``offset_wrist._axis_window_edge``).
+
+    ``inside``'s closed-form theta6 of root ``root`` lies in the window, ``outside``'s
+    leaves it while its plane still cuts C's circle. Bisection to rounding. :return: the
+    last theta1 found inside.
+    """
+    for _ in range(ow._AXIS_ITERATIONS):
+        mid = 0.5 * (inside + outside)
+        if math.isfinite(_axis_point(params, P, mid, root, 1.0, lo, hi, False, scratch)[1]):
+            inside = mid
+        else:
+            outside = mid
+        if abs(outside - inside) <= 4e-16 * max(1.0, abs(inside)):
+            break
+    return inside
+
+
+@_kernel
 def _axis_gap_cells(params, P, cells):
     """
     Find the grid cells that hold a whole tangency gap (``offset_wrist._axis_gap_cells``).
@@ -2053,8 +2073,10 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 continue                # NaN included
             left = abs(f[row, j - 1]) if math.isfinite(f[row, j - 1]) else math.inf
             right = abs(f[row, j + 1]) if math.isfinite(f[row, j + 1]) else math.inf
+            # A neighbour may be undefined: the dip can sit next to a row's end.
             if not (abs(fm) <= left and abs(fm) <= right
-                    and f[row, j - 1] * fm > 0.0 and f[row, j + 1] * fm > 0.0):
+                    and (left == math.inf or f[row, j - 1] * fm > 0.0)
+                    and (right == math.inf or f[row, j + 1] * fm > 0.0)):
                 continue
             for k in range(fine.shape[0]):
                 fine[k] = _axis_f(params, P, _AXIS_THETA1[j] + _AXIS_FINE[k], row, lo, hi,
@@ -2089,6 +2111,24 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
             outside = _AXIS_THETA1[j + 1] if fin_j else _AXIS_THETA1[j]
             f_in = f[row, j] if fin_j else f[row, j + 1]
             ratio_out = _axis_ratio(params, P, outside)[0]
+            root = _AXIS_ROOTS[row]
+            if (not abs(ratio_out) > 1.0
+                    and not math.isfinite(_axis_point(params, P, outside, root, 1.0, lo, hi,
+                                                      False, scratch)[1])):
+                # The far end's plane cuts C's circle with its theta6 outside the window
+                # (theta6 turns fast near a tangency): bracket the stretch up to the
+                # window's end.
+                edge = _axis_window_edge(params, P, start, outside, root, lo, hi, scratch)
+                f_edge = _axis_f(params, P, edge, row, lo, hi, scratch)
+                if math.isfinite(f_edge) and f_in * f_edge <= 0.0:
+                    if nb == cap:
+                        return HANDOFF
+                    b_row[nb] = row
+                    if start <= edge:
+                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = start, edge, f_in, f_edge
+                    else:
+                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = edge, start, f_edge, f_in
+                    nb += 1
             if not abs(ratio_out) > 1.0:
                 # The far end may be undefined for another reason (out of reach) with a
                 # tangency gap between (C near axis 1 at full stretch): look for it.

@@ -709,9 +709,11 @@ def _scan_axis(geom, pose, lo, hi):
     # three roots can crowd within a few grid steps): resample its two cells finely.
     af = np.where(fin, np.abs(f), np.inf)
     dr, dc = np.nonzero((af[:, 1:-1] <= af[:, :-2]) & (af[:, 1:-1] <= af[:, 2:])
-                        & (af[:, 1:-1] < _AXIS_DIP) & (f[:, :-2] * f[:, 1:-1] > 0.0)
-                        & (f[:, 2:] * f[:, 1:-1] > 0.0))
+                        & (af[:, 1:-1] < _AXIS_DIP)
+                        & (~fin[:, :-2] | (f[:, :-2] * f[:, 1:-1] > 0.0))
+                        & (~fin[:, 2:] | (f[:, 2:] * f[:, 1:-1] > 0.0)))
     if dr.size:
+        dc = dc + 1                                   # the minimum's column in f
         fine = grid[dc][:, None] + _AXIS_FINE[None, :]
         ff = _axis_values(geom, pose, fine, roots[dr], elbows[dr], lo, hi)[0]
         ffin = np.isfinite(ff)
@@ -731,6 +733,26 @@ def _scan_axis(geom, pose, lo, hi):
         outside = np.where(fin[tr, tc], grid[tc + 1], grid[tc])
         ratio_out = _axis_ratio(geom, pose, outside)[0]
         gap = ~(np.abs(ratio_out) > 1.0)
+        # The far end's plane may cut C's circle with its theta6 outside the window (theta6
+        # turns fast near a tangency): bracket the stretch up to the window's end.
+        t6_out = _axis_t6(geom, pose, outside, roots[tr, 0], lo, hi)
+        cut = np.flatnonzero(gap & ~np.isfinite(t6_out))
+        if cut.size:
+            r_cut = tr[cut]
+            edge = _axis_window_edge(geom, pose, inside[cut], outside[cut], roots[r_cut, 0],
+                                     lo, hi)
+            f_edge = _axis_values(geom, pose, edge, roots[r_cut, 0], elbows[r_cut, 0], lo,
+                                  hi)[0]
+            f_start = np.where(fin[r_cut, tc[cut]], f[r_cut, tc[cut]], f[r_cut, tc[cut] + 1])
+            w = np.isfinite(f_edge) & (f_start * np.nan_to_num(f_edge) <= 0.0)
+            if np.any(w):
+                start, end = inside[cut][w], edge[w]
+                row = np.concatenate([row, r_cut[w]])
+                a = np.concatenate([a, np.minimum(start, end)])
+                b = np.concatenate([b, np.maximum(start, end)])
+                fs, fe = f_start[w], f_edge[w]
+                fa = np.concatenate([fa, np.where(start <= end, fs, fe)])
+                fb = np.concatenate([fb, np.where(start <= end, fe, fs)])
         if np.any(gap):
             # The far end may be undefined for another reason with a tangency gap between.
             x, ratio_gap = _axis_gap(geom, pose, inside[gap], outside[gap])
@@ -871,6 +893,24 @@ def _axis_tangency(geom, pose, inside, outside, ratio_out):
         side = np.where(cut, 1.0, -1.0)
         if np.all((h_in >= -1e-15)
                   | (np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside)))):
+            break
+    return inside
+
+
+def _axis_window_edge(geom, pose, inside, outside, root, lo, hi):
+    """
+    Close each [inside, outside] (arrays of theta1) to where theta6 leaves [lo, hi].
+
+    ``inside``'s closed-form theta6 of root ``root`` (array of +-1) lies in the window,
+    ``outside``'s leaves it while its plane still cuts C's circle. Near a tangency theta6
+    turns fast with theta1, and it can cross the window's end inside one grid cell.
+    Bisection to rounding. :return: the last theta1 found inside each.
+    """
+    for _ in range(_AXIS_ITERATIONS):
+        mid = 0.5 * (inside + outside)
+        ok = np.isfinite(_axis_t6(geom, pose, mid, root, lo, hi))
+        inside, outside = np.where(ok, mid, inside), np.where(ok, outside, mid)
+        if np.all(np.abs(outside - inside) <= 4e-16 * np.maximum(1.0, np.abs(inside))):
             break
     return inside
 
