@@ -684,6 +684,8 @@ def test_axis_search_splits_a_bracket_across_a_tangency_gap(monkeypatch):
 #: nearest row 8e-3 rad away). Found by a hunt over fresh seeds of the axis family.
 WHOLE_GAP_IN_A_CELL = [-2.51457084929285, 2.3830275169287445, -2.599371745402273,
                        -1.5789289558845838, 3.141592653589793, -1.1459085808300369]
+#: theta1 (rad) of its middle root, at the edge of the gap.
+WHOLE_GAP_MIDDLE_ROOT = -2.50604274
 
 
 def test_axis_search_brackets_both_sides_of_a_gap_inside_a_cell(monkeypatch):
@@ -692,9 +694,101 @@ def test_axis_search_brackets_both_sides_of_a_gap_inside_a_cell(monkeypatch):
     assert centre_distance(model, theta) == pytest.approx(1e-7, rel=1e-6)
     q = model.theta_to_q(theta)
     T = model.fk(q)
-    assert len(axis_roots_found(monkeypatch, model, T, -2.506, 0.012)) == 3
+    assert len(axis_roots_found(monkeypatch, model, T, WHOLE_GAP_MIDDLE_ROOT, 0.012)) == 3
     monkeypatch.setattr(kernels, 'ENABLED', True)
     assert judge(model, theta) == []
+
+
+@pytest.mark.parametrize('shift', [0.0, -1e-4, 2e-3])
+def test_axis_search_wraps_at_theta1_pi(monkeypatch, shift):
+    """
+    WHOLE_GAP_IN_A_CELL turned about axis 1 so that its gap falls at theta1 = +-pi.
+
+    The theta1 grid's first and last columns are the same point: a local maximum of |ratio|
+    or minimum of |f| there has its neighbours on both ends of the grid. Before the grid
+    was searched as periodic, each of these shifts missed the middle root on both paths.
+    """
+    model = geometry('paper')
+    theta = np.array(WHOLE_GAP_IN_A_CELL)
+    turn = -math.pi - WHOLE_GAP_MIDDLE_ROOT + shift
+    theta[0] = wrap(theta[0] + turn)
+    T = model.fk(model.theta_to_q(theta))
+    assert len(axis_roots_found(monkeypatch, model, T, -math.pi + shift, 0.012)) == 3
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
+def elbow_angle(model, theta):
+    """Return the elbow angle phi = theta3 + beta (rad) of DH angles: 0 at full stretch."""
+    return float(theta[2]) + _forearm(model)[1]
+
+
+#: DH angles (paper arm) with C 1e-3 m from axis 1 and the elbow 1e-5 rad from full stretch
+#: (a pose of stretch_on_axis turned about axis 1, found by a hunt comparing ik_all of a
+#: pose with that of the pose turned). Along one axis-search root K rises to 1 + 1.3e-9 and
+#: falls again: at its reach boundary near theta1 = 0.0891 |K| is within 1e-12 of 1 for
+#: 1e-6 rad, and the slope read there was 0, so the boundary was not searched and ik_all
+#: missed the source and its partner (2e-5 rad apart) on both paths.
+FLAT_REACH_BOUNDARY = [0.08910818331863801, -1.6608239337707893, -1.3231049675460234,
+                       0.0013733964732565163, -0.7782568180739049, -2.583517882950413]
+
+
+def test_axis_search_reads_the_slope_at_a_flat_reach_boundary(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(FLAT_REACH_BOUNDARY)
+    assert centre_distance(model, theta) == pytest.approx(1e-3, rel=1e-6)
+    assert elbow_angle(model, theta) == pytest.approx(1e-5, rel=1e-6)
+    T = model.fk(model.theta_to_q(theta))
+    assert len(axis_roots_found(monkeypatch, model, T, 0.08911, 1e-4)) == 2
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
+#: DH angles (paper arm) with C 1e-3 m from axis 1 and the elbow 1e-7 rad past full stretch
+#: (found as FLAT_REACH_BOUNDARY was). Inside one grid cell an axis-search row's root
+#: stops reaching (theta1 2.6364) and then its plane stops cutting C's circle (the
+#: tangency, 3e-3 rad on): the far column is undefined, so no pair of columns saw the reach
+#: boundary, and ik_all missed the source (0.044 rad from every row) on both paths.
+REACH_BEFORE_A_TANGENCY = [2.6363805946413947, 1.660818573450908, -1.3231150675460235,
+                           -1.5821309256170362, 2.170893329649304, -1.84052731487122]
+
+
+def test_axis_search_finds_a_reach_boundary_before_a_rows_end(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(REACH_BEFORE_A_TANGENCY)
+    assert centre_distance(model, theta) == pytest.approx(1e-3, rel=1e-6)
+    assert elbow_angle(model, theta) == pytest.approx(-1e-7, rel=1e-3)
+    T = model.fk(model.theta_to_q(theta))
+    assert len(axis_roots_found(monkeypatch, model, T, 2.63638, 1e-4)) == 1
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta) == []
+
+
+#: DH angles (real arm) with C 1e-3 m from axis 1 and the elbow at full stretch exactly, and
+#: the turn (rad) about axis 1 of the pose the hunt that found FLAT_REACH_BOUNDARY built from
+#: them (Rz(turn) @ fk: the rounding of that product matters). The root at the reach
+#: boundary sits at elbow angle psi = 0, the middle point of the kernels' psi grid, whose f
+#: (1e-16) is taken from the mirror placement; evaluated afresh it had the other sign, the
+#: bracket closed on its far end, and the kernels missed the root (the numpy path found it).
+EXACT_STRETCH_AT_PSI_ZERO = ([1.8698410802373289, 1.6870544795222375, -1.2679114584199251,
+                              1.3938735377388562, 0.44596390647006867, 1.7497990233368235],
+                             1.9931497176962054)
+
+
+def test_reach_boundary_takes_a_root_at_the_middle_of_its_psi_grid(monkeypatch):
+    model = geometry('real')
+    theta, turn = EXACT_STRETCH_AT_PSI_ZERO
+    theta = np.array(theta)
+    assert centre_distance(model, theta) == pytest.approx(1e-3, rel=1e-6)
+    assert elbow_angle(model, theta) == 0.0
+    c, s = math.cos(turn), math.sin(turn)
+    Rz = np.eye(4)
+    Rz[:2, :2] = [[c, -s], [s, c]]
+    T = Rz @ model.fk(model.theta_to_q(theta))
+    theta[0] = wrap(theta[0] + turn)
+    assert len(axis_roots_found(monkeypatch, model, T, float(theta[0]), 1e-4)) == 1
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta, T=T) == []
 
 
 #: DH angles (real arm) with C on axis 1 and the elbow 1e-7 rad past full stretch, a pose of

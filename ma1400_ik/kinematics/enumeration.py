@@ -990,13 +990,19 @@ def _bisect_1d(params, P, a, b, kind, ctx, scratch):
     and a bisection step wherever the false position leaves the bracket, or two of its steps
     have not halved it: about 10 evaluations on a simple root where bisection takes 40-50,
     and at most about three times bisection's count on a multiple one, to the same width.
-    ``a`` is returned where f(a) is 0; f(b) = 0 (for the axis search also an undefined end)
+    ``a`` is returned where f(a) is 0, or where f(a) and f(b) have one sign (a sign change
+    to rounding) and |f(a)| < |f(b)|; f(b) = 0 (for the axis search also an undefined end)
     is treated as the sign opposite to f(a), as bisection did.
     """
     fa = _f_1d(params, P, a, kind, ctx, scratch)
     if fa == 0.0:
         return a
     fb = _f_1d(params, P, b, kind, ctx, scratch)
+    if fa * fb > 0.0 and abs(fa) < abs(fb):
+        # The grid saw a sign change that these values do not (its middle point takes its
+        # value from the mirror placement, psi -> -psi): one end is a root to rounding, the
+        # one with the smaller |f|. b's case is the bisection's below.
+        return a
     if not fa * fb < 0.0:
         fb = -fa                    # no sign change to rounding: converges to b, as bisection
     side = 0
@@ -1379,8 +1385,14 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     t_b = _reach_edge(params, P, inside, outside, shoulder, _window_test(-math.pi, math.pi),
                       False)
     direction = -1.0 if inside_low else 1.0
-    probe = 1e-6
-    k_probe = min(max(_reach_cos(params, P, t_b + direction * probe, shoulder), -1.0), 1.0)
+    # kappa from the drop of |K| a probe inside, grown where K is all but tangent to 1
+    # (``offset_wrist._boundary_slope``).
+    probe = ow._PROBE
+    while True:
+        k_probe = min(max(_reach_cos(params, P, t_b + direction * probe, shoulder), -1.0), 1.0)
+        if 1.0 - abs(k_probe) >= ow._PROBE_DROP or 10.0 * probe > abs(inside - t_b):
+            break
+        probe *= 10.0
     kappa = (1.0 - abs(k_probe)) / probe
     if not kappa > 0.0:
         return n
@@ -1653,6 +1665,23 @@ def _axis_window_edge(params, P, inside, outside, root, lo, hi, scratch):
 
 
 @_kernel
+def _axis_reach_before(params, P, start, end, root, lo, hi, h, theta, branch, n, window):
+    """
+    Append root ``root``'s solutions at a reach boundary between ``start`` and a row's end.
+
+    ``offset_wrist._axis_reach_before``: the row ends at ``end`` inside a grid cell (a
+    tangency or the window's end); where the arm reaches at ``start`` but not at ``end`` it
+    stopped reaching in between, and no grid column sees that boundary. :return: the new
+    row count, or HANDOFF.
+    """
+    k_s = _axis_reach_in(params, P, math.cos(start), math.sin(start), root, window)
+    k_e = _axis_reach_in(params, P, math.cos(end), math.sin(end), root, window)
+    if abs(k_s) <= _REACH and abs(k_e) > _REACH:         # both finite (NaN fails)
+        return _axis_reach_boundary(params, P, start, end, root, lo, hi, h, theta, branch, n)
+    return n
+
+
+@_kernel
 def _axis_gap_cells(params, P, cells):
     """
     Find the grid cells that hold a whole tangency gap (``offset_wrist._axis_gap_cells``).
@@ -1675,12 +1704,16 @@ def _axis_gap_cells(params, P, cells):
         r2[j] = D * D / R2 if R2 > 0.0 else math.inf
     near = (1.0 - ow._AXIS_GAP_NEAR) ** 2
     n = 0
-    for j in range(1, G - 1):
-        if not (near <= r2[j] <= 1.0 and r2[j - 1] <= r2[j] and r2[j + 1] <= r2[j]):
+    # The grid is periodic: its last column is its first (theta1 = +-pi), so column 0's
+    # left neighbour is column G - 2, and a gap found left of -pi lies in the last cell.
+    for j in range(G - 1):
+        left = j - 1 if j > 0 else G - 2
+        if not (near <= r2[j] <= 1.0 and r2[left] <= r2[j] and r2[j + 1] <= r2[j]):
             continue
-        x, ratio = _axis_gap(params, P, _AXIS_THETA1[j - 1], _AXIS_THETA1[j + 1])
+        start = _AXIS_THETA1[j - 1] if j > 0 else 2.0 * _AXIS_THETA1[0] - _AXIS_THETA1[1]
+        x, ratio = _axis_gap(params, P, start, _AXIS_THETA1[j + 1])
         if abs(ratio) > 1.0 and n < cells.shape[0]:
-            cells[n] = j - 1 if x < _AXIS_THETA1[j] else j
+            cells[n] = left if x < _AXIS_THETA1[j] else j
             n += 1
     return n
 
@@ -1987,11 +2020,18 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     if not math.isfinite(t_b):
         return n
     direction = 1.0 if t_in > t_out else -1.0
-    probe = 1e-6
-    k_probe = _reach_k(params, P, t_b + direction * probe, root, window, True)
     k_b = _reach_k(params, P, t_b, root, window, True)
-    if not (math.isfinite(k_probe) and math.isfinite(k_b)):
-        return n
+    # kappa from the drop of |K| a probe inside, grown where K is all but tangent to 1
+    # (``offset_wrist._boundary_slope``).
+    probe = ow._PROBE
+    while True:
+        k_probe = _reach_k(params, P, t_b + direction * probe, root, window, True)
+        if not (math.isfinite(k_probe) and math.isfinite(k_b)):
+            return n
+        if (1.0 - min(abs(k_probe), 1.0) >= ow._PROBE_DROP
+                or 10.0 * probe > abs(t_in - t_b)):
+            break
+        probe *= 10.0
     kappa = (1.0 - min(abs(k_probe), 1.0)) / probe
     if not kappa > 0.0:
         return n
@@ -2067,15 +2107,18 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 b_fa[nb], b_fb[nb] = fa, fb
                 nb += 1
         # A local minimum of |f| without a sign change may hide a close pair: resample.
-        for j in range(1, G - 1):
+        # (Periodic: column 0's left neighbour is column G - 2, the last column is the
+        # first.)
+        for j in range(G - 1):
             fm = f[row, j]
             if not abs(fm) < ow._AXIS_DIP:
                 continue                # NaN included
-            left = abs(f[row, j - 1]) if math.isfinite(f[row, j - 1]) else math.inf
+            fl = f[row, j - 1] if j > 0 else f[row, G - 2]
+            left = abs(fl) if math.isfinite(fl) else math.inf
             right = abs(f[row, j + 1]) if math.isfinite(f[row, j + 1]) else math.inf
             # A neighbour may be undefined: the dip can sit next to a row's end.
             if not (abs(fm) <= left and abs(fm) <= right
-                    and (left == math.inf or f[row, j - 1] * fm > 0.0)
+                    and (left == math.inf or fl * fm > 0.0)
                     and (right == math.inf or f[row, j + 1] * fm > 0.0)):
                 continue
             for k in range(fine.shape[0]):
@@ -2119,6 +2162,11 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 # (theta6 turns fast near a tangency): bracket the stretch up to the
                 # window's end.
                 edge = _axis_window_edge(params, P, start, outside, root, lo, hi, scratch)
+                if row % 2 == 0:
+                    n = _axis_reach_before(params, P, start, edge, root, lo, hi, h, theta,
+                                           branch, n, window)
+                    if n < 0:
+                        return HANDOFF
                 f_edge = _axis_f(params, P, edge, row, lo, hi, scratch)
                 if math.isfinite(f_edge) and f_in * f_edge <= 0.0:
                     if nb == cap:
@@ -2147,6 +2195,10 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                     b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
                 nb += 1
             if row % 2 == 0:
+                n = _axis_reach_before(params, P, start, inside, root, lo, hi, h, theta,
+                                       branch, n, window)
+                if n < 0:
+                    return HANDOFF
                 # The other root goes on from the tangency and may leave the reach before
                 # the next grid column (C near axis 1 near full stretch): no column sees
                 # it defined, so its reach boundary is searched from here.

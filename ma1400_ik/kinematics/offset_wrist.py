@@ -114,6 +114,12 @@ _AXIS_GAP_NEAR = 0.1
 # Golden-section steps looking for a tangency gap inside a grid cell whose far end is
 # undefined for another reason (out of reach): _axis_gap.
 _AXIS_GAP_ITERATIONS = 48
+#: The slope of K at a reach boundary is read this far inside it (rad) ...
+_PROBE = 1e-6
+#: ... or, where |K| has dropped by less than this there (K all but tangent to 1: C near
+#: axis 1 at full stretch, where theta1 barely moves the arm), ten times as far, up to the
+#: grid point known inside (``_boundary_slope``).
+_PROBE_DROP = 1e-10
 _PSI_NEWTON = 4          # chord-Newton steps placing theta6 at an exact elbow angle
 _PSI_POINTS = 101        # grid of the signed elbow angle across a reach boundary
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -413,6 +419,25 @@ def _illinois(evaluate, lo, hi, flo, fhi, iterations):
     return x
 
 
+def _boundary_slope(reach_k, t_b, direction, room):
+    """
+    Return kappa = |dK/dt| at the reach boundary ``t_b``, read ``direction`` into the reach.
+
+    ``reach_k(t)`` is K at t (None where undefined). Read from the drop of |K| at ``_PROBE``
+    inside, the probe growing tenfold while that drop is below ``_PROBE_DROP`` and the probe
+    stays within ``room`` (rad) of t_b. :return: kappa (0 or NaN: no slope read).
+    """
+    probe = _PROBE
+    while True:
+        k = reach_k(t_b + direction * probe)
+        if k is None or not math.isfinite(k):
+            return math.nan
+        drop = 1.0 - min(abs(k), 1.0)
+        if drop >= _PROBE_DROP or 10.0 * probe > room:
+            return drop / probe
+        probe *= 10.0
+
+
 def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=_PSI_POINTS):
     """
     Solutions of one shoulder near the reach boundary inside [t_lo, t_hi].
@@ -440,8 +465,8 @@ def _scan_reach_boundary(geom, pose, t_lo, t_hi, inside_low, shoulder, h, n=_PSI
             outside = mid
     t_b = inside
     direction = -1.0 if inside_low else 1.0          # from t_b into the reach
-    probe = 1e-6
-    kappa = (1.0 - abs(reach_k(t_b + direction * probe)[1])) / probe
+    kappa = _boundary_slope(lambda x: reach_k(x)[1], t_b, direction,
+                            abs((t_lo if inside_low else t_hi) - t_b))
     if not kappa > 0.0:
         return []
     # K = +1 is full stretch (phi = 0); K = -1 is the folded elbow (phi = pi).
@@ -597,11 +622,10 @@ def _axis_reach_boundary(geom, pose, t_in, t_out, root, lo, hi, h, n=_PSI_POINTS
             outside = mid
     t_b = inside
     direction = 1.0 if t_in > t_out else -1.0          # from t_b into the reach
-    probe = 1e-6
-    k_probe, k_b = reach_k(t_b + direction * probe), reach_k(t_b)
-    if k_probe is None or k_b is None:
+    k_b = reach_k(t_b)
+    if k_b is None:
         return []
-    kappa = (1.0 - min(abs(k_probe), 1.0)) / probe
+    kappa = _boundary_slope(reach_k, t_b, direction, abs(t_in - t_b))
     if not kappa > 0.0:
         return []
     folded = k_b < 0.0
@@ -707,13 +731,16 @@ def _scan_axis(geom, pose, lo, hi):
     fa, fb = f[row, col], f[row, col + 1]
     # A local minimum of |f| without a sign change may hide a close pair (near theta5 = pi
     # three roots can crowd within a few grid steps): resample its two cells finely.
+    # The grid is periodic (its last column is its first, theta1 = +-pi): the minimum may
+    # sit at column 0, whose left neighbour is column G - 2.
     af = np.where(fin, np.abs(f), np.inf)
-    dr, dc = np.nonzero((af[:, 1:-1] <= af[:, :-2]) & (af[:, 1:-1] <= af[:, 2:])
-                        & (af[:, 1:-1] < _AXIS_DIP)
-                        & (~fin[:, :-2] | (f[:, :-2] * f[:, 1:-1] > 0.0))
-                        & (~fin[:, 2:] | (f[:, 2:] * f[:, 1:-1] > 0.0)))
+    left = np.roll(f[:, :-1], 1, axis=1)              # column j's left neighbour, j < G - 1
+    al, fin_l = np.roll(af[:, :-1], 1, axis=1), np.roll(fin[:, :-1], 1, axis=1)
+    dr, dc = np.nonzero((af[:, :-1] <= al) & (af[:, :-1] <= af[:, 1:])
+                        & (af[:, :-1] < _AXIS_DIP)
+                        & (~fin_l | (left * f[:, :-1] > 0.0))
+                        & (~fin[:, 1:] | (f[:, 1:] * f[:, :-1] > 0.0)))
     if dr.size:
-        dc = dc + 1                                   # the minimum's column in f
         fine = grid[dc][:, None] + _AXIS_FINE[None, :]
         ff = _axis_values(geom, pose, fine, roots[dr], elbows[dr], lo, hi)[0]
         ffin = np.isfinite(ff)
@@ -737,10 +764,14 @@ def _scan_axis(geom, pose, lo, hi):
         # turns fast near a tangency): bracket the stretch up to the window's end.
         t6_out = _axis_t6(geom, pose, outside, roots[tr, 0], lo, hi)
         cut = np.flatnonzero(gap & ~np.isfinite(t6_out))
+        h = float(grid[1] - grid[0])
         if cut.size:
             r_cut = tr[cut]
             edge = _axis_window_edge(geom, pose, inside[cut], outside[cut], roots[r_cut, 0],
                                      lo, hi)
+            for i in np.flatnonzero(r_cut % 2 == 0):
+                extra += _axis_reach_before(geom, pose, float(inside[cut][i]), float(edge[i]),
+                                            roots[r_cut[i], 0], lo, hi, h)
             f_edge = _axis_values(geom, pose, edge, roots[r_cut, 0], elbows[r_cut, 0], lo,
                                   hi)[0]
             f_start = np.where(fin[r_cut, tc[cut]], f[r_cut, tc[cut]], f[r_cut, tc[cut] + 1])
@@ -767,9 +798,10 @@ def _scan_axis(geom, pose, lo, hi):
         # The other root goes on from the tangency and may leave the reach before the next
         # grid column (C near axis 1 near full stretch): no column sees it defined, so its
         # reach boundary is searched from here.
-        h = float(grid[1] - grid[0])
         start_all = np.where(fin[tr, tc[tangent]], grid[tc[tangent]], grid[tc[tangent] + 1])
         for i in np.flatnonzero(tr % 2 == 0):
+            extra += _axis_reach_before(geom, pose, float(start_all[i]), float(inside[i]),
+                                        roots[tr[i], 0], lo, hi, h)
             other = -roots[tr[i], 0]
             k_t = _axis_reach(geom, pose, np.array([inside[i]]), other, lo, hi)[0]
             k_s = _axis_reach(geom, pose, np.array([start_all[i]]), other, lo, hi)[0]
@@ -915,6 +947,22 @@ def _axis_window_edge(geom, pose, inside, outside, root, lo, hi):
     return inside
 
 
+def _axis_reach_before(geom, pose, start, end, root, lo, hi, h):
+    """
+    Solutions of root ``root`` at a reach boundary between ``start`` and a row's end.
+
+    The row ends at theta1 ``end`` inside a grid cell (a tangency or the window's end).
+    Where the arm reaches at ``start`` but not at ``end`` (C near axis 1 near full
+    stretch), it stopped reaching in between, and no grid column sees that boundary.
+    :return: list of (theta (6,), branch (2,)).
+    """
+    k_s = _axis_reach(geom, pose, np.array([start]), root, lo, hi)[0]
+    k_e = _axis_reach(geom, pose, np.array([end]), root, lo, hi)[0]
+    if abs(k_s) <= 1.0 + 1e-12 and abs(k_e) > 1.0 + 1e-12:        # NaN fails
+        return _axis_reach_boundary(geom, pose, start, end, root, lo, hi, h)
+    return []
+
+
 def _axis_gap_cells(geom, pose):
     """
     Return the first columns (int array) of the grid cells that hold a whole tangency gap.
@@ -925,14 +973,19 @@ def _axis_gap_cells(geom, pose):
     within ``_AXIS_GAP_NEAR`` of 1 (``_axis_gap`` over the two cells beside it).
     """
     grid = _AXIS_THETA1
+    G = grid.shape[0]
     r = np.abs(_axis_ratio(geom, pose, grid)[0])
-    j = 1 + np.flatnonzero((r[1:-1] >= 1.0 - _AXIS_GAP_NEAR) & (r[1:-1] <= 1.0)
-                           & (r[:-2] <= r[1:-1]) & (r[2:] <= r[1:-1]))
+    # The grid is periodic (its last column is its first, theta1 = +-pi): column 0's left
+    # neighbour is column G - 2, and a gap found left of -pi lies in the last cell.
+    rl = np.roll(r[:-1], 1)
+    j = np.flatnonzero((r[:-1] >= 1.0 - _AXIS_GAP_NEAR) & (r[:-1] <= 1.0)
+                       & (rl <= r[:-1]) & (r[1:] <= r[:-1]))
     if j.size == 0:
         return j
-    x, ratio = _axis_gap(geom, pose, grid[j - 1], grid[j + 1])
+    start = np.where(j > 0, grid[j - 1], 2.0 * grid[0] - grid[1])
+    x, ratio = _axis_gap(geom, pose, start, grid[j + 1])
     found = np.abs(ratio) > 1.0
-    return np.where(x < grid[j], j - 1, j)[found]
+    return np.where(x < grid[j], (j - 1) % (G - 1), j)[found]
 
 
 def _axis_split(geom, pose, a, b, fa, fb, row, lo, hi):
