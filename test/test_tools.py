@@ -54,6 +54,30 @@ def test_tools_are_not_installed_and_the_reproduction_is():
     assert 'bench' not in text.split('console_scripts')[1], 'a tool is installed as a script'
 
 
+def test_turn_hunt_reports_a_pose_whose_turn_differs(monkeypatch, capsys):
+    import hunt_turns
+    # FLAT_REACH_BOUNDARY came from this seed's paper pose: it turns exactly now.
+    assert hunt_turns.main(['--seed', '310825', '--count', '1']) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == 'turns 10 differ 0'
+    # A solver that loses a row of every turned pose is caught at every turn.
+    solve, turn = hunt_turns.solutions, hunt_turns.turn_z
+    turned = []
+
+    def turn_and_mark(angle):
+        turned.append(angle)
+        return turn(angle)
+
+    def lossy(model, T):
+        S = solve(model, T)
+        return S[1:] if turned and turned.pop() is not None else S
+    monkeypatch.setattr(hunt_turns, 'turn_z', turn_and_mark)
+    monkeypatch.setattr(hunt_turns, 'solutions', lossy)
+    hunt_turns.main(['--seed', '310825', '--count', '1'])
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == 'turns 10 differ 10'
+    assert 'gives' in out[0] and 'theta [' in out[0]
+
+
 def test_the_command_line_imports_no_ros():
     code = ('import sys, ma1400_ik.cli; '
             'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl")) '
