@@ -371,6 +371,37 @@ def test_fold_points_two_solutions_one_or_none(name, offset):
         assert judge(model, theta, T=T) == [], (theta.tolist(), offset)
 
 
+#: DH angles (MA1400) with the elbow 1e-5 rad short of the fold, and a turn (rad) of the
+#: flange about axis 6 (found by a hunt comparing ik_all of a pose with that of the pose
+#: with its flange turned, which turns theta6 alone). Near the fold the pose's own root of g
+#: (theta6 = 6.16642) sits in a wide bracket, and four safeguarded Newton steps left the
+#: kernels' candidate 1.5e-3 rad short of it. The root will not polish there (a corner at
+#: the reach boundary), and the scan around the candidate (1e-3 rad each way) missed it:
+#: ik_all and ik seeded at the source returned another solution 0.2 rad away.
+FOLD_ROOT_OF_G_SHORT = ([1.5450460886376671, -1.2990250879463185, 1.873671195169868,
+                         -1.3413338129972192, 1.4388958689602314, -1.6976205685008925],
+                        1.580858893929853)
+
+
+def test_a_root_of_g_near_the_fold_is_closed_before_its_scan(monkeypatch):
+    model = geometry('real')
+    theta, turn = FOLD_ROOT_OF_G_SHORT
+    theta = np.array(theta)
+    assert math.pi - abs(elbow_angle(model, theta)) == pytest.approx(1e-5, rel=1e-6)
+    c, s = math.cos(turn), math.sin(turn)
+    Rz = np.eye(4)
+    Rz[:2, :2] = [[c, -s], [s, c]]
+    F = model._T_dh_base @ model.fk(model.theta_to_q(theta)) @ model._T_tool_flange
+    T = model.T_base_dh @ F @ Rz @ np.linalg.inv(model._T_tool_flange)
+    theta[5] = wrap(theta[5] + turn)
+    q = model.theta_to_q(theta)
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, 'ENABLED', compiled)
+        assert near(model.ik_all(T, within_limits=False), q) <= SINGULAR_Q_TOL, compiled
+    monkeypatch.setattr(kernels, 'ENABLED', True)
+    assert judge(model, theta, T=T) == []
+
+
 def continuum_pose(model, wz, gamma=0.7, height=0.8):
     """Make a flange pose on axis 1 with its axis along +-z: theta1, theta6 turn together."""
     d = model.dh.d

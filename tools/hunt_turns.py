@@ -10,8 +10,13 @@ stretch with C near axis 1, C near axis 1, full stretch, fold) is turned by two 
 angles and by angles that put up to three of its roots within 3e-3 rad of theta1 = +-pi,
 where the theta1 grid wraps.
 
+With ``--spin`` the flange turns about axis 6 instead, which turns theta6 alone: a probe of
+the theta6 search's grids, with seam angles that put a root's theta6 near 0, where its
+range [0, 2 pi) wraps.
+
 Prints each turn whose rows differ (by more than ``--tol`` rad, or in number) with what
-reproduces it: the arm, the family, the DH angles and the turn (T = Rz(turn) @ fk(theta)).
+reproduces it: the arm, the family, the DH angles and the turn (T = Rz(turn) @ fk(theta),
+or ``turned(model, fk(theta), turn, spin=True)``).
 Judge one with the tests' ``judge(model, theta_turned, T=T)`` before calling it a defect:
 near full stretch with C on the axis the joints are determined only to about 1e-5 rad, and
 a close pair can come and go with the rounding of the pose.
@@ -45,6 +50,14 @@ def turn_z(angle):
     R = np.eye(4)
     R[:2, :2] = [[c, -s], [s, c]]
     return R
+
+
+def turned(model, T, angle, spin):
+    """Return T turned by ``angle`` (rad) about axis 1, or with ``spin`` its flange about z6."""
+    if not spin:
+        return turn_z(angle) @ T
+    F = model._T_dh_base @ T @ model._T_tool_flange
+    return model.T_base_dh @ F @ turn_z(angle) @ np.linalg.inv(model._T_tool_flange)
 
 
 def solutions(model, T):
@@ -83,6 +96,8 @@ def main(argv=None):
     parser.add_argument('--tol', type=float, default=1e-6,
                         help='rows further apart than this (rad) differ')
     parser.add_argument('--numpy', action='store_true', help='the numpy path, not the kernels')
+    parser.add_argument('--spin', action='store_true',
+                        help='turn the flange about axis 6 (theta6), not the pose about axis 1')
     args = parser.parse_args(argv)
     kernels.ENABLED = not args.numpy
     turns = differ = 0
@@ -93,12 +108,14 @@ def main(argv=None):
             family, offset, theta = pose_of(model, rng)
             T = model.fk(model.theta_to_q(theta))
             S = solutions(model, T)
+            joint = 5 if args.spin else 0
+            seam = 0.0 if args.spin else -math.pi
             angles = list(rng.uniform(-math.pi, math.pi, 2))
             for row in S[rng.permutation(len(S))[:3]]:
-                angles.append(float(wrap(-math.pi - row[0] + rng.uniform(-3e-3, 3e-3))))
+                angles.append(float(wrap(seam - row[joint] + rng.uniform(-3e-3, 3e-3))))
             for angle in angles:
-                S2 = solutions(model, turn_z(angle) @ T)
-                S2[:, 0] -= angle
+                S2 = solutions(model, turned(model, T, angle, args.spin))
+                S2[:, joint] -= angle
                 d1, d2 = distances(S, S2), distances(S2, S)
                 turns += 1
                 if len(S) != len(S2) or np.any(d1 > args.tol) or np.any(d2 > args.tol):

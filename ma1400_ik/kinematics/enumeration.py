@@ -482,7 +482,7 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     for i in range(nb):
         denom = br_ghi[i] - br_glo[i]
         x[i] = br_lo[i] - br_glo[i] * (br_hi[i] - br_lo[i]) / (denom if denom != 0.0 else 1.0)
-    for _ in range(4):
+    for step in range(ow._G_NEWTON_MAX):
         settled = True
         for i in range(nb):
             gx[i], g1[i] = _trig(a, b, x[i])
@@ -490,13 +490,19 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
                 settled = False
         if settled:
             break
+        moved = 0.0
         for i in range(nb):
             if gx[i] * br_glo[i] > 0.0:
                 br_lo[i], br_glo[i] = x[i], gx[i]
             else:
                 br_hi[i], br_ghi[i] = x[i], gx[i]
             nx = x[i] - gx[i] / (g1[i] if g1[i] != 0.0 else 1e-300)
-            x[i] = nx if br_lo[i] < nx < br_hi[i] else 0.5 * (br_lo[i] + br_hi[i])
+            nx = nx if br_lo[i] < nx < br_hi[i] else 0.5 * (br_lo[i] + br_hi[i])
+            moved = max(moved, abs(nx - x[i]))
+            x[i] = nx
+        # Four steps as a rule; more while one still moves a root (``offset_wrist._G_NEWTON``).
+        if step >= ow._G_NEWTON - 1 and not moved > ow._G_NEWTON_SETTLED:
+            break
     for i in range(nb):
         roots[i] = x[i]
     counts[0] = nb

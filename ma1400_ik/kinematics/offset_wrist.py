@@ -114,6 +114,14 @@ _AXIS_GAP_NEAR = 0.1
 # Golden-section steps looking for a tangency gap inside a grid cell whose far end is
 # undefined for another reason (out of reach): _axis_gap.
 _AXIS_GAP_ITERATIONS = 48
+#: Safeguarded Newton steps closing the roots of g in their brackets: this many ...
+_G_NEWTON = 4
+#: ... and up to this many while the last step still moved a root by more than
+#: ``_G_NEWTON_SETTLED`` (rad): near a corner at the reach boundary a wide bracket can
+#: leave a root of g 1e-3 rad short after four, and a root that will not polish is scanned
+#: only ``_UNRESOLVED_HALF`` around it.
+_G_NEWTON_MAX = 16
+_G_NEWTON_SETTLED = 1e-9
 #: The slope of K at a reach boundary is read this far inside it (rad) ...
 _PROBE = 1e-6
 #: ... or, where |K| has dropped by less than this there (K all but tangent to 1: C near
@@ -222,7 +230,7 @@ def _candidate_t6(geom, pose):
     # Safeguarded Newton inside each bracket [lo, hi] with g(lo) g(hi) <= 0.
     denom = np.where(ghi != glo, ghi - glo, 1.0)
     x = lo - glo * (hi - lo) / denom
-    for _ in range(4):
+    for step in range(_G_NEWTON_MAX):
         gx, g1 = _trig_eval(a_k, b_k, x, derivatives=1)
         if np.all(np.abs(gx) <= noise):
             break
@@ -230,7 +238,11 @@ def _candidate_t6(geom, pose):
         lo, glo = np.where(same, x, lo), np.where(same, gx, glo)
         hi, ghi = np.where(same, hi, x), np.where(same, ghi, gx)
         nx = x - gx / np.where(g1 != 0.0, g1, 1e-300)
-        x = np.where((nx > lo) & (nx < hi), nx, 0.5 * (lo + hi))
+        nx = np.where((nx > lo) & (nx < hi), nx, 0.5 * (lo + hi))
+        moved = np.max(np.abs(nx - x), initial=0.0)
+        x = nx
+        if step >= _G_NEWTON - 1 and not moved > _G_NEWTON_SETTLED:
+            break
     return x, flat
 
 
