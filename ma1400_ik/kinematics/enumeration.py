@@ -482,27 +482,33 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     for i in range(nb):
         denom = br_ghi[i] - br_glo[i]
         x[i] = br_lo[i] - br_glo[i] * (br_hi[i] - br_lo[i]) / (denom if denom != 0.0 else 1.0)
+    # _G_NEWTON steps together; past those, each root still moving goes on alone
+    # (``offset_wrist._G_NEWTON``).
+    live = np.ones(max(nb, 1), dtype=np.bool_)
     for step in range(ow._G_NEWTON_MAX):
         settled = True
         for i in range(nb):
+            if step >= ow._G_NEWTON and not live[i]:
+                continue
             gx[i], g1[i] = _trig(a, b, x[i])
             if not abs(gx[i]) <= noise:
                 settled = False
+            elif step >= ow._G_NEWTON:
+                live[i] = False
         if settled:
             break
-        moved = 0.0
         for i in range(nb):
+            if step >= ow._G_NEWTON and not live[i]:
+                continue
             if gx[i] * br_glo[i] > 0.0:
                 br_lo[i], br_glo[i] = x[i], gx[i]
             else:
                 br_hi[i], br_ghi[i] = x[i], gx[i]
             nx = x[i] - gx[i] / (g1[i] if g1[i] != 0.0 else 1e-300)
             nx = nx if br_lo[i] < nx < br_hi[i] else 0.5 * (br_lo[i] + br_hi[i])
-            moved = max(moved, abs(nx - x[i]))
+            if step >= ow._G_NEWTON - 1:
+                live[i] = abs(nx - x[i]) > ow._G_NEWTON_SETTLED
             x[i] = nx
-        # Four steps as a rule; more while one still moves a root (``offset_wrist._G_NEWTON``).
-        if step >= ow._G_NEWTON - 1 and not moved > ow._G_NEWTON_SETTLED:
-            break
     for i in range(nb):
         roots[i] = x[i]
     counts[0] = nb

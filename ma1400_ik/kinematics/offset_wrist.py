@@ -116,12 +116,12 @@ _AXIS_GAP_NEAR = 0.1
 _AXIS_GAP_ITERATIONS = 48
 #: Safeguarded Newton steps closing the roots of g in their brackets: this many ...
 _G_NEWTON = 4
-#: ... and up to this many while the last step still moved a root by more than
-#: ``_G_NEWTON_SETTLED`` (rad): near a corner at the reach boundary a wide bracket can
-#: leave a root of g 1e-3 rad short after four, and a root that will not polish is scanned
-#: only ``_UNRESOLVED_HALF`` around it.
+#: ... and up to this many for a root whose last step still moved it by more than
+#: ``_G_NEWTON_SETTLED`` (rad): near a corner at the reach boundary, where the safeguard
+#: halves the bracket, four can leave a root of g 1e-3 rad short, and a root that will not
+#: polish is scanned only ``_UNRESOLVED_HALF`` around it.
 _G_NEWTON_MAX = 16
-_G_NEWTON_SETTLED = 1e-9
+_G_NEWTON_SETTLED = 1e-5
 #: The slope of K at a reach boundary is read this far inside it (rad) ...
 _PROBE = 1e-6
 #: ... or, where |K| has dropped by less than this there (K all but tangent to 1: C near
@@ -230,19 +230,31 @@ def _candidate_t6(geom, pose):
     # Safeguarded Newton inside each bracket [lo, hi] with g(lo) g(hi) <= 0.
     denom = np.where(ghi != glo, ghi - glo, 1.0)
     x = lo - glo * (hi - lo) / denom
+    # All brackets take _G_NEWTON steps together; past those, only the roots whose last step
+    # still moved them by more than _G_NEWTON_SETTLED go on (each stops on its own).
+    live = np.ones(x.shape, dtype=bool)
     for step in range(_G_NEWTON_MAX):
         gx, g1 = _trig_eval(a_k, b_k, x, derivatives=1)
-        if np.all(np.abs(gx) <= noise):
-            break
+        if step < _G_NEWTON:
+            if np.all(np.abs(gx) <= noise):
+                break
+        else:
+            live &= ~(np.abs(gx) <= noise)
+            if not live.any():
+                break
         same = gx * glo > 0.0
-        lo, glo = np.where(same, x, lo), np.where(same, gx, glo)
-        hi, ghi = np.where(same, hi, x), np.where(same, ghi, gx)
+        new_lo, new_glo = np.where(same, x, lo), np.where(same, gx, glo)
+        new_hi, new_ghi = np.where(same, hi, x), np.where(same, ghi, gx)
         nx = x - gx / np.where(g1 != 0.0, g1, 1e-300)
-        nx = np.where((nx > lo) & (nx < hi), nx, 0.5 * (lo + hi))
-        moved = np.max(np.abs(nx - x), initial=0.0)
-        x = nx
-        if step >= _G_NEWTON - 1 and not moved > _G_NEWTON_SETTLED:
-            break
+        nx = np.where((nx > new_lo) & (nx < new_hi), nx, 0.5 * (new_lo + new_hi))
+        lo, glo = np.where(live, new_lo, lo), np.where(live, new_glo, glo)
+        hi, ghi = np.where(live, new_hi, hi), np.where(live, new_ghi, ghi)
+        moved = np.abs(nx - x)
+        x = np.where(live, nx, x)
+        if step >= _G_NEWTON - 1:
+            live &= moved > _G_NEWTON_SETTLED
+            if not live.any():
+                break
     return x, flat
 
 
