@@ -115,6 +115,22 @@ def centre_distance(model, theta):
     return math.hypot(T[0, 3], T[1, 3])
 
 
+def turn_z(angle):
+    """Return Rz(angle) (4, 4), a turn about axis 1 (rad)."""
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.eye(4)
+    R[:2, :2] = [[c, -s], [s, c]]
+    return R
+
+
+def turned(model, T, angle, spin):
+    """Return T turned by ``angle`` (rad) about axis 1, or with ``spin`` its flange about z6."""
+    if not spin:
+        return turn_z(angle) @ T
+    F = model._T_dh_base @ T @ model._T_tool_flange
+    return model.T_base_dh @ F @ turn_z(angle) @ np.linalg.inv(model._T_tool_flange)
+
+
 def jacobian(model, theta):
     """Geometric Jacobian (6, 6) of the flange (linear; angular) and the flange pose (4, 4)."""
     a, d, alpha = model.dh.a, model.dh.d, model.dh.alpha
@@ -388,11 +404,7 @@ def test_a_root_of_g_near_the_fold_is_closed_before_its_scan(monkeypatch):
     theta, turn = FOLD_ROOT_OF_G_SHORT
     theta = np.array(theta)
     assert math.pi - abs(elbow_angle(model, theta)) == pytest.approx(1e-5, rel=1e-6)
-    c, s = math.cos(turn), math.sin(turn)
-    Rz = np.eye(4)
-    Rz[:2, :2] = [[c, -s], [s, c]]
-    F = model._T_dh_base @ model.fk(model.theta_to_q(theta)) @ model._T_tool_flange
-    T = model.T_base_dh @ F @ Rz @ np.linalg.inv(model._T_tool_flange)
+    T = turned(model, model.fk(model.theta_to_q(theta)), turn, spin=True)
     theta[5] = wrap(theta[5] + turn)
     q = model.theta_to_q(theta)
     for compiled in (True, False):
@@ -812,10 +824,7 @@ def test_reach_boundary_takes_a_root_at_the_middle_of_its_psi_grid(monkeypatch):
     theta = np.array(theta)
     assert centre_distance(model, theta) == pytest.approx(1e-3, rel=1e-6)
     assert elbow_angle(model, theta) == 0.0
-    c, s = math.cos(turn), math.sin(turn)
-    Rz = np.eye(4)
-    Rz[:2, :2] = [[c, -s], [s, c]]
-    T = Rz @ model.fk(model.theta_to_q(theta))
+    T = turned(model, model.fk(model.theta_to_q(theta)), turn, spin=False)
     theta[0] = wrap(theta[0] + turn)
     assert len(axis_roots_found(monkeypatch, model, T, float(theta[0]), 1e-4)) == 1
     monkeypatch.setattr(kernels, 'ENABLED', True)

@@ -60,17 +60,17 @@ def test_turn_hunt_reports_a_pose_whose_turn_differs(monkeypatch, capsys):
     assert hunt_turns.main(['--seed', '310825', '--count', '1']) == 0
     assert capsys.readouterr().out.splitlines()[-1] == 'turns 10 differ 0'
     # A solver that loses a row of every turned pose is caught at every turn.
-    solve, turn = hunt_turns.solutions, hunt_turns.turn_z
+    solve, turn = hunt_turns.solutions, hunt_turns.turned
     turned = []
 
-    def turn_and_mark(angle):
+    def turn_and_mark(model, T, angle, spin):
         turned.append(angle)
-        return turn(angle)
+        return turn(model, T, angle, spin)
 
     def lossy(model, T):
         S = solve(model, T)
         return S[1:] if turned and turned.pop() is not None else S
-    monkeypatch.setattr(hunt_turns, 'turn_z', turn_and_mark)
+    monkeypatch.setattr(hunt_turns, 'turned', turn_and_mark)
     monkeypatch.setattr(hunt_turns, 'solutions', lossy)
     hunt_turns.main(['--seed', '310825', '--count', '1'])
     out = capsys.readouterr().out.splitlines()

@@ -16,7 +16,7 @@ range [0, 2 pi) wraps.
 
 Prints each turn whose rows differ (by more than ``--tol`` rad, or in number) with what
 reproduces it: the arm, the family, the DH angles and the turn (T = Rz(turn) @ fk(theta),
-or ``turned(model, fk(theta), turn, spin=True)``).
+or ``turned(model, fk(theta), turn, spin=True)`` of test_kinematics_singular).
 Judge one with the tests' ``judge(model, theta_turned, T=T)`` before calling it a defect:
 near full stretch with C on the axis the joints are determined only to about 1e-5 rad, and
 a close pair can come and go with the rounding of the pose.
@@ -36,28 +36,12 @@ from conftest import wrap  # noqa: E402
 from ma1400_ik.kinematics import kernels  # noqa: E402
 import numpy as np  # noqa: E402
 from test_kinematics_singular import (centre_on_axis, elbow_at, geometry,  # noqa: E402
-                                      stretch_on_axis)
+                                      stretch_on_axis, turned)
 
 FAMILIES = ('stretch_on_axis', 'axis', 'stretch', 'fold')
 OFFSETS = (0.0, 1e-12, 1e-9, 1e-7, 1e-5, 1e-3)     # m from axis 1, or rad from stretch/fold
 THETA5 = (None, 0.0, math.pi, 1e-9)
 PHI = (0.0, 1e-9, -1e-7, 1e-5)                       # elbow angle with C near the axis
-
-
-def turn_z(angle):
-    """Return Rz(angle) (4, 4), a turn about axis 1 (rad)."""
-    c, s = math.cos(angle), math.sin(angle)
-    R = np.eye(4)
-    R[:2, :2] = [[c, -s], [s, c]]
-    return R
-
-
-def turned(model, T, angle, spin):
-    """Return T turned by ``angle`` (rad) about axis 1, or with ``spin`` its flange about z6."""
-    if not spin:
-        return turn_z(angle) @ T
-    F = model._T_dh_base @ T @ model._T_tool_flange
-    return model.T_base_dh @ F @ turn_z(angle) @ np.linalg.inv(model._T_tool_flange)
 
 
 def solutions(model, T):
