@@ -224,6 +224,22 @@ def test_ik_path_answers_as_the_python_path(monkeypatch, name, tooled):
     assert okk.sum() == 0 and okr.sum() == 0                              # the NaN seed
 
 
+def test_wrap_is_the_fmod_expression_bit_for_bit():
+    # kernels._wrap skips the fmod of pi - (pi - x) % (2 pi) within two turns; every value,
+    # including zeros' signs and the ends of each shortcut's range, must be the expression's.
+    two_pi = 2.0 * np.pi
+    edges = [0.0, -0.0, np.pi, -np.pi, two_pi, -two_pi, 2 * two_pi, 3 * np.pi, -3 * np.pi,
+             1e-300, -1e-300, 1e300, -1e300, np.inf, -np.inf]
+    for y in (0.0, -0.0, two_pi, -two_pi, 2 * two_pi, -2 * two_pi):
+        edges += [np.pi - y, np.pi - np.nextafter(y, -np.inf), np.pi - np.nextafter(y, np.inf)]
+    x = np.concatenate([edges, np.random.default_rng(5).uniform(-30.0, 30.0, 20000)])
+    got = np.array([kernels._wrap(v) for v in x])
+    want = np.array([np.pi - (np.pi - v) % two_pi for v in x.tolist()])
+    np.testing.assert_array_equal(got.view(np.int64)[np.isfinite(want)],
+                                  want.view(np.int64)[np.isfinite(want)])
+    assert np.isnan(got[~np.isfinite(want)]).all()
+
+
 def test_warm_up_returns_and_the_switch_is_named():
     assert kernels.warm_up(RobotModel.builtin('wu2015')) >= 0.0
     assert kernels.main(['--bogus']) == 2

@@ -33,14 +33,13 @@ import numpy as np
 
 from . import offset_wrist as ow
 from .branch import _F_TOL, _NEWTON_H
-from .kernels import (_I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI, _I_K_DIV, _I_K_SUB,
-                      _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA, _I_SPHERICAL, _I_TOL,
-                      _I_WARM_RADIUS, _kernel, _refine_within_limits, _warm_solve, _wrap,
-                      all_finite, arm_branch,
-                      branch_angles, branch_value, CERTIFIED, fk_residual, flange_floats,
-                      INVALID_POSE, INVALID_SEED, is_rigid, NO_RESULT, one_curve, refine,
-                      REFINE_ABOVE,
-                      REFINE_BELOW, REFINE_MOVE, TWO_PI, VERIFIED, warm_branch)
+from .kernels import (_branch_terms, _I_A1, _I_A2, _I_A5, _I_BETA, _I_COS_BETA, _I_D1, _I_HI,
+                      _I_K_DIV, _I_K_SUB, _I_L, _I_LO, _I_SHIFT, _I_SIGN, _I_SIN_BETA,
+                      _I_SPHERICAL, _I_TOL, _I_WARM_RADIUS, _kernel, _refine_within_limits,
+                      _warm_solve, _wrap, all_finite, arm_branch, branch_angles, branch_value,
+                      CERTIFIED, fk_residual, flange_floats, INVALID_POSE, INVALID_SEED,
+                      is_rigid, NO_RESULT, one_curve, refine, REFINE_ABOVE, REFINE_BELOW,
+                      REFINE_MOVE, terms_angles, TWO_PI, VERIFIED, warm_branch)
 from .stretch_on_axis import stretch_axis_rows
 from .warm import CERT_SLACK
 
@@ -130,6 +129,51 @@ def _trig(a, b, t):
         g += a[k] * ck + b[k] * sk
         g1 += k * (b[k] * ck - a[k] * sk)
     return g, g1
+
+
+@_kernel
+def _trig_points(a, b, x, live, every, n, g, g1, work):
+    """
+    Evaluate :func:`_trig` at x[i] for each i < n that is ``live`` (or each, with ``every``).
+
+    Fills g, g1 (n,) there, bit for bit :func:`_trig`'s values: the same operations per
+    point, with the harmonics of all points advanced together (independent chains instead
+    of one serial recurrence per point). :param work: ndarray (4, >= n), scratch.
+    """
+    c1, s1, ck, sk = work[0], work[1], work[2], work[3]
+    for i in range(n):
+        if every or live[i]:
+            c1[i], s1[i] = math.cos(x[i]), math.sin(x[i])
+            ck[i], sk[i] = 1.0, 0.0
+            g[i], g1[i] = a[0], 0.0
+    for k in range(1, _D + 1):
+        for i in range(n):
+            if every or live[i]:
+                c, s = ck[i] * c1[i] - sk[i] * s1[i], sk[i] * c1[i] + ck[i] * s1[i]
+                ck[i], sk[i] = c, s
+                g[i] += a[k] * c + b[k] * s
+                g1[i] += k * (b[k] * c - a[k] * s)
+
+
+@_kernel
+def _slopes_at(a, b, x, n, g1, g2, work):
+    """
+    Evaluate g' and g'' (:func:`_trig2`) at x[i], i < n: fills g1, g2 (n,), bit for bit.
+
+    The harmonics of all points advance together, as in :func:`_trig_points`.
+    :param work: ndarray (4, >= n), scratch.
+    """
+    c1, s1, ck, sk = work[0], work[1], work[2], work[3]
+    for i in range(n):
+        c1[i], s1[i] = math.cos(x[i]), math.sin(x[i])
+        ck[i], sk[i] = 1.0, 0.0
+        g1[i], g2[i] = 0.0, 0.0
+    for k in range(1, _D + 1):
+        for i in range(n):
+            c, s = ck[i] * c1[i] - sk[i] * s1[i], sk[i] * c1[i] + ck[i] * s1[i]
+            ck[i], sk[i] = c, s
+            g1[i] += k * (b[k] * c - a[k] * s)
+            g2[i] -= k * k * (a[k] * c + b[k] * s)
 
 
 @_kernel
@@ -342,10 +386,14 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     nlo, nhi, nglo, nghi = buf[4], buf[5], buf[6], buf[7]      # the next level's
     # g' and g'' at each interval's midpoint, filled when it is made by a subdivision.
     mid1, mid2, nmid1, nmid2 = buf[8], buf[9], buf[10], buf[11]
-    spans = np.empty((7, _CAP_SPANS))
+    spans = np.empty((11, _CAP_SPANS))             # rows 7.. are _trig_points' scratch
     br_lo, br_hi, br_glo, br_ghi = spans[0], spans[1], spans[2], spans[3]
-    flags = np.empty((2, _CAP_INTERVALS), dtype=np.bool_)
-    keep, unique = flags[0], flags[1]
+    unique = np.empty(_CAP_INTERVALS, dtype=np.bool_)
+    # This level's candidates (intervals that may hold a root), then its undecided ones.
+    ints = np.empty((2, _CAP_INTERVALS), dtype=np.int64)
+    cand, kept = ints[0], ints[1]
+    # g' and g'' at the grid's candidates' midpoints (level 0), and their scratch.
+    grid_mid = np.empty((7, _GRID))
     small = np.empty((6, _SUBDIVIDE))
     work, inner, mid0 = small[:4], small[4, :_SUBDIVIDE - 1], small[5]
     # m3 bounds the third derivative of g, so |g''| <= |g''(mid)| + (w / 2) m3 over an
@@ -388,28 +436,36 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     width = 2.0 * math.pi / _GRID
     for level in range(_LEVELS):
         bound = width * width / 8.0 * m2 + noise
-        m = 0
+        nc = 0
         for i in range(n):
+            if glo[i] * ghi[i] <= 0.0 or min(abs(glo[i]), abs(ghi[i])) <= bound:
+                cand[nc] = i
+                nc += 1
+        if level == 0:
+            for c in range(nc):
+                grid_mid[0, c] = 0.5 * (lo[cand[c]] + hi[cand[c]])
+            _slopes_at(a, b, grid_mid[0], nc, grid_mid[1], grid_mid[2], grid_mid[3:])
+        m = 0
+        for c in range(nc):
+            i = cand[c]
             change = glo[i] * ghi[i] <= 0.0
-            maybe = change or min(abs(glo[i]), abs(ghi[i])) <= bound
-            if maybe and abs(glo[i]) <= noise and abs(ghi[i]) <= noise:
+            maybe = True
+            if abs(glo[i]) <= noise and abs(ghi[i]) <= noise:
                 nf = _push_flat(flat_lo, flat_hi, nf, lo[i], hi[i])
                 if nf < 0:
                     return False
-                keep[i] = False
             else:
                 unique[i] = False
-                if maybe:
-                    # The same two tests with the local bound on |g''| (rigorous too).
-                    if level == 0:
-                        g1, g2 = _trig2(a, b, 0.5 * (lo[i] + hi[i]))[1:]
-                    else:
-                        g1, g2 = mid1[i], mid2[i]
-                    local = min(m2, abs(g2) + 0.5 * width * m3 + 1e-12 * m2)
-                    if change:
-                        unique[i] = abs(g1) > 0.5 * width * local
-                    elif min(abs(glo[i]), abs(ghi[i])) > width * width / 8.0 * local + noise:
-                        maybe = False
+                # The same two tests with the local bound on |g''| (rigorous too).
+                if level == 0:
+                    g1, g2 = grid_mid[1, c], grid_mid[2, c]
+                else:
+                    g1, g2 = mid1[i], mid2[i]
+                local = min(m2, abs(g2) + 0.5 * width * m3 + 1e-12 * m2)
+                if change:
+                    unique[i] = abs(g1) > 0.5 * width * local
+                elif min(abs(glo[i]), abs(ghi[i])) > width * width / 8.0 * local + noise:
+                    maybe = False
                 if maybe and near_axis and not unique[i] and _on_axis(params, P, lo[i], hi[i]):
                     maybe = False
                 if maybe and not unique[i]:
@@ -420,24 +476,22 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
                         unique[i] = slope_low > 0.0
                     elif g_low > noise or slope_low > 0.0:
                         maybe = False
-                keep[i] = maybe
                 if maybe:
+                    kept[m] = i
                     m += 1
         if (level >= 2 and m > _MAX_UNDECIDED) or m * _SUBDIVIDE > _CAP_INTERVALS:
             # A crowd of undecided intervals (or more than the buffers hold): the branch
             # scan takes them, as flats.
-            for i in range(n):
-                if keep[i]:
-                    nf = _push_flat(flat_lo, flat_hi, nf, lo[i], hi[i])
-                    if nf < 0:
-                        return False
+            for t in range(m):
+                nf = _push_flat(flat_lo, flat_hi, nf, lo[kept[t]], hi[kept[t]])
+                if nf < 0:
+                    return False
             break
         if m == 0:
             break
         rest = 0
-        for i in range(n):
-            if not keep[i]:
-                continue
+        for t in range(m):
+            i = kept[t]
             change = glo[i] * ghi[i] <= 0.0
             if unique[i] or (change and level == _LEVELS - 1):
                 if nb == _CAP_SPANS:
@@ -487,10 +541,10 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     live = np.ones(max(nb, 1), dtype=np.bool_)
     for step in range(ow._G_NEWTON_MAX):
         settled = True
+        _trig_points(a, b, x, live, step < ow._G_NEWTON, nb, gx, g1, spans[7:])
         for i in range(nb):
             if step >= ow._G_NEWTON and not live[i]:
                 continue
-            gx[i], g1[i] = _trig(a, b, x[i])
             if not abs(gx[i]) <= noise:
                 settled = False
             elif step >= ow._G_NEWTON:
@@ -813,21 +867,27 @@ def _abs_branch_values(params, P, t6, out):
 
 @_kernel
 def _polish(params, P, t, sh, el):
-    """Safeguarded secant on one f_b: ``offset_wrist._polish_scalar``. :return: (t, f)."""
-    f = branch_value(params, P, t, sh, el)
+    """
+    Safeguarded secant on one f_b: ``offset_wrist._polish_scalar``.
+
+    :return: (t, f, terms): ``kernels._branch_terms`` at the returned t as well.
+    """
+    terms = _branch_terms(params, P, t, sh, el)
+    f = terms[0]
     if f == 0.0:
-        return t, f
+        return t, f, terms
     slope = (branch_value(params, P, t + _NEWTON_H, sh, el) - f) / _NEWTON_H
     for _ in range(4):
         if slope == 0.0 or f == 0.0:
             break
         step = min(max(-f / slope, -1e-2), 1e-2)
-        f_new = branch_value(params, P, t + step, sh, el)
+        trial = _branch_terms(params, P, t + step, sh, el)
+        f_new = trial[0]
         if not abs(f_new) < abs(f):
             break
         slope = (f_new - f) / step
-        t, f = t + step, f_new
-    return t, f
+        t, f, terms = t + step, f_new, trial
+    return t, f, terms
 
 
 @_kernel
@@ -879,7 +939,7 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
             # Every candidate is polished to rounding: stopping at a fixed |f_b| would
             # leave ill-conditioned roots (theta5 near 0) 1e-10 rad apart between
             # two evaluation orders.
-            ts, fr = _polish(params, P, t6, sh, el)
+            ts, fr, terms = _polish(params, P, t6, sh, el)
             # Where Newton stalls (a corner at the reach boundary, a near-double root)
             # the scan around the root decides: a nearby bisected root can hide its
             # partner.
@@ -891,7 +951,7 @@ def _assign_and_polish(params, P, roots, nr, theta, branch, unresolved, counts):
                 continue
             if n == _CAP_RAW:
                 return False
-            f, K = branch_angles(params, P, ts, sh, el, theta[n])
+            f, K = terms_angles(params, terms, ts, theta[n])
             if abs(K) <= _REACH and abs(f) < 1e-9:
                 branch[n, 0], branch[n, 1] = sh, el
                 n += 1
@@ -2519,13 +2579,20 @@ def verified_solutions(params, F, T, Q, branch, pe, oe, merge_tol, merge_radius,
             j -= 1
         order[j + 1] = k
     kept = 0
+    far = 2.0 * max(merge_tol, merge_radius)
     for a in range(m):
         ia = order[a]
         duplicate = False
         for c in range(kept):
             d = 0.0
             for j in range(6):
-                d = max(d, abs(_wrap(theta[ia, j] - Q[c, j])))
+                x = theta[ia, j] - Q[c, j]
+                if far < abs(x) < TWO_PI - far:
+                    # Both rows are wrapped, so this joint alone is further apart than
+                    # merge_tol and merge_radius: neither test below can hold.
+                    d = math.inf
+                    break
+                d = max(d, abs(_wrap(x)))
             if d <= merge_tol:
                 duplicate = True
                 break

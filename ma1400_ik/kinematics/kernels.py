@@ -226,8 +226,13 @@ def branch_angles(params, P, t6, shoulder, elbow, theta):
     :param theta: ndarray (6,), filled with the DH angles (rad).
     :return: (f, K); |K| <= 1 where the branch is reachable.
     """
-    (f, K, sigma, c1, s1, c23, s23, z4x, z4y, z4z, x5x, x5y,
-     x5z) = _branch_terms(params, P, t6, shoulder, elbow)
+    return terms_angles(params, _branch_terms(params, P, t6, shoulder, elbow), t6, theta)
+
+
+@_kernel
+def terms_angles(params, terms, t6, theta):
+    """:func:`branch_angles` from ``_branch_terms``' tuple at ``t6`` (where a search has it)."""
+    f, K, sigma, c1, s1, c23, s23, z4x, z4y, z4z, x5x, x5y, x5z = terms
     theta3 = math.atan2(sigma, min(max(K, -1.0), 1.0)) - params[_I_BETA]
     theta4 = math.atan2(z4x * c1 * c23 + z4y * s1 * c23 - z4z * s23, -(z4x * s1 - z4y * c1))
     c4, s4 = math.cos(theta4), math.sin(theta4)
@@ -263,14 +268,21 @@ def local_solve(params, P, t6, shoulder, elbow, max_iterations):
 
     :return: (t6, f, iterations, slope); ``slope`` is the last secant estimate of f_b'.
     """
-    t0, f0 = t6, branch_value(params, P, t6, shoulder, elbow)
+    return _local_solve(params, P, t6, shoulder, elbow, max_iterations)[:4]
+
+
+@_kernel
+def _local_solve(params, P, t6, shoulder, elbow, max_iterations):
+    """:func:`local_solve`, and ``_branch_terms`` at the returned t6 as a fifth item."""
+    t0, terms0 = t6, _branch_terms(params, P, t6, shoulder, elbow)
     t1 = t0 + _NEWTON_H
-    f1 = branch_value(params, P, t1, shoulder, elbow)
+    terms1 = _branch_terms(params, P, t1, shoulder, elbow)
+    f0, f1 = terms0[0], terms1[0]
     if abs(f0) <= _F_TOL:
-        return t0, f0, 0, (f1 - f0) / _NEWTON_H
+        return t0, f0, 0, (f1 - f0) / _NEWTON_H, terms0
     for it in range(1, max_iterations + 1):
         if f1 == f0:
-            return t1, f1, it, 0.0
+            return t1, f1, it, 0.0, terms1
         slope = (f1 - f0) / (t1 - t0)
         step = -f1 / slope
         if step > 0.05:
@@ -279,10 +291,11 @@ def local_solve(params, P, t6, shoulder, elbow, max_iterations):
             step = -0.05
         t0, f0 = t1, f1
         t1 = t1 + step
-        f1 = branch_value(params, P, t1, shoulder, elbow)
+        terms1 = _branch_terms(params, P, t1, shoulder, elbow)
+        f1 = terms1[0]
         if abs(f1) <= _F_TOL:
-            return t1, f1, it, slope
-    return t1, f1, max_iterations, 0.0
+            return t1, f1, it, slope, terms1
+    return t1, f1, max_iterations, 0.0, terms1
 
 
 @_kernel
@@ -677,8 +690,21 @@ def converge(params, P, T, q, max_move):
 
 @_kernel
 def _wrap(x):
-    """Wrap an angle to (-pi, pi] (``model._wrap``)."""
-    return math.pi - (math.pi - x) % TWO_PI
+    """
+    Wrap an angle to (-pi, pi] (``model._wrap``): ``pi - (pi - x) % (2 pi)``.
+
+    Bit for bit that expression, without its fmod where pi - x lies within two turns of
+    [0, 2 pi): there the remainder is pi - x itself or one turn off it, and that subtraction
+    is exact (Sterbenz). Joint differences are always there.
+    """
+    y = math.pi - x
+    if 0.0 <= y < TWO_PI:
+        return math.pi - y
+    if TWO_PI <= y < 2.0 * TWO_PI:
+        return math.pi - (y - TWO_PI)
+    if -TWO_PI <= y < 0.0:
+        return math.pi - (y + TWO_PI)
+    return math.pi - y % TWO_PI
 
 
 @_kernel
@@ -855,12 +881,12 @@ def warm_branch(params, T, seed, q, out, theta, P, shoulder, elbow):
 
     :param P: ndarray (12,), the flange pose floats. :param theta: ndarray (6,), scratch.
     """
-    t6, f, iterations, slope = local_solve(params, P, params[_I_SIGN + 5] * seed[5]
-                                           + params[_I_SHIFT + 5], shoulder, elbow,
-                                           _LOCAL_ITERATIONS)
+    t6, f, iterations, slope, terms = _local_solve(params, P, params[_I_SIGN + 5] * seed[5]
+                                                   + params[_I_SHIFT + 5], shoulder, elbow,
+                                                   _LOCAL_ITERATIONS)
     if not abs(f) <= _WARM_F_TOL:
         return NO_RESULT
-    f, K = branch_angles(params, P, t6, shoulder, elbow, theta)
+    f, K = terms_angles(params, terms, t6, theta)
     if not -1.0 <= K <= 1.0:
         return NO_RESULT
     step = 0.0
