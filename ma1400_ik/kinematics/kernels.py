@@ -693,9 +693,10 @@ def _wrap(x):
     """
     Wrap an angle to (-pi, pi] (``model._wrap``): ``pi - (pi - x) % (2 pi)``.
 
-    Bit for bit that expression, without its fmod where pi - x lies within two turns of
-    [0, 2 pi): there the remainder is pi - x itself or one turn off it, and that subtraction
-    is exact (Sterbenz). Joint differences are always there.
+    Bit for bit that expression, without its fmod where y = pi - x lies in [-2 pi, 4 pi):
+    there the remainder is y itself, y - 2 pi (fmod's exact result, which that subtraction
+    gives exactly, by Sterbenz) or y + 2 pi (the very addition by which Python's remainder
+    takes fmod's negative result to the divisor's sign). Joint differences are always there.
     """
     y = math.pi - x
     if 0.0 <= y < TWO_PI:
