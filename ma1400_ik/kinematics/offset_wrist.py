@@ -91,7 +91,7 @@ _NEAR_REACH = 1e-6
 _BEYOND_REACH = 1e-4
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
-_AXIS_NEAR = 3e-3
+_AXIS_NEAR = 1e-2
 _AXIS_HANDOFF = 1e-3
 _AXIS_SKIP = 3e-3        # m: flat stretches of g this close to the axis are not scanned
 _AXIS_MARGIN = 0.1       # rad of theta6 searched over theta1 beyond each side of a pass
