@@ -19,14 +19,14 @@ import sys
 import textwrap
 
 from conftest import random_q_within_limits
-from ma1400_ik.kinematics import enumeration, kernels, RobotModel
+from ma1400_ik.kinematics import enumeration, kernels, offset_wrist, RobotModel
 from ma1400_ik.kinematics import model as model_module
 from ma1400_ik.kinematics.model import DUPLICATE_TOLERANCE, MERGE_NOISE, MERGE_RADIUS
 from ma1400_ik.kinematics.transforms import pose_errors
 import numpy as np
 import pytest
 from test_kernels import build, ENUM_AGREE_TOL, PACKAGE_ROOT
-from test_kinematics_singular import centre_distance, family_poses
+from test_kinematics_singular import centre_distance, centre_on_axis, family_poses
 
 ARMS = ('ma1400', 'wu2015')
 
@@ -386,3 +386,91 @@ def test_refine_brings_a_nearby_configuration_to_the_solution(name):
         start = far.copy()
         p2, o2 = kernels.refine(params, P, T, far, float(pe), float(oe), kernels.REFINE_MOVE)
         assert np.abs(far - start).max() <= kernels.REFINE_MOVE and p2 + o2 <= pe + oe
+
+
+def axis_grid(model, T):
+    """Return (params, P, lo, hi, f) of the axis search's first window of T (f: (4, G))."""
+    params = model._kernel_params
+    P = np.empty(12)
+    kernels.flange_floats(params, np.ascontiguousarray(model.flange_pose(T)), P)
+    d2 = np.empty(enumeration._AXIS_T6.shape[0])
+    enumeration._axis_distances(params, P, d2)
+    lo, hi = np.empty(8), np.empty(8)
+    assert enumeration._axis_windows(d2, enumeration._AXIS_NEAR, lo, hi) >= 1
+    lo, hi = lo[:1] - offset_wrist._AXIS_MARGIN, hi[:1] + offset_wrist._AXIS_MARGIN
+    f = np.empty((1, 4, enumeration._AXIS_THETA1.shape[0]))
+    enumeration._axis_grid(params, P, lo, hi, f)
+    return params, P, float(lo[0]), float(hi[0]), f[0]
+
+
+def c_on_axis_poses(model, rng, n):
+    """Flange-side poses T with C on axis 1 (the trap family of the benchmark)."""
+    return [model.fk(model.theta_to_q(centre_on_axis(model, rng, 0.0))) for _ in range(n)]
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_window_edge_is_the_bisections_point_to_rounding(name):
+    """
+    _axis_window_edge's closed form lands where bisection to rounding does.
+
+    At every grid cell where an axis-search row leaves its theta6 window while the plane
+    still cuts C's circle: the point returned is inside the window, a point one stop width
+    on is outside, and bisection over the cell ends within a few stop widths of it.
+    """
+    model = RobotModel.builtin(name)
+    grid = enumeration._AXIS_THETA1
+    cells = 0
+    for T in c_on_axis_poses(model, np.random.default_rng(41), 12):
+        params, P, lo, hi, f = axis_grid(model, T)
+        for row in range(4):
+            root = enumeration._AXIS_ROOTS[row]
+            fin = np.isfinite(f[row])
+            for j in np.flatnonzero(fin[:-1] != fin[1:]):
+                inside, outside = (grid[j], grid[j + 1]) if fin[j] else (grid[j + 1], grid[j])
+                if (abs(enumeration._axis_ratio(params, P, outside)[0]) > 1.0
+                        or np.isfinite(enumeration._axis_t6(params, P, outside, root, lo,
+                                                            hi))):
+                    continue
+                cells += 1
+                x = enumeration._axis_window_edge(params, P, inside, outside, root, lo, hi)
+                width = 4e-16 * max(1.0, abs(x))
+                step = width if outside > inside else -width
+                assert np.isfinite(enumeration._axis_t6(params, P, x, root, lo, hi))
+                assert not np.isfinite(enumeration._axis_t6(params, P, x + step, root, lo,
+                                                            hi))
+                a, b = inside, outside
+                while abs(b - a) > 4e-16 * max(1.0, abs(a)):
+                    mid = 0.5 * (a + b)
+                    if np.isfinite(enumeration._axis_t6(params, P, mid, root, lo, hi)):
+                        a = mid
+                    else:
+                        b = mid
+                assert abs(x - a) <= 8 * width
+    assert cells >= 40                  # the family crosses window ends at most poses
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_may_gap_never_rules_out_a_gap_that_is_there(name):
+    """
+    _may_gap says False only where no plane of [a, b] misses C's circle.
+
+    Checked on 400 samples of theta1 in each stretch, over C-on-axis poses (with tangency
+    gaps) and random ones; both answers must occur, so the test can fail either way.
+    """
+    model = RobotModel.builtin(name)
+    rng = np.random.default_rng(43)
+    Ts = c_on_axis_poses(model, rng, 10)
+    Ts += list(model.fk(random_q_within_limits(model, rng, 10)))
+    said = {True: 0, False: 0}
+    for T in Ts:
+        params, P = model._kernel_params, np.empty(12)
+        kernels.flange_floats(params, np.ascontiguousarray(model.flange_pose(T)), P)
+        for _ in range(20):
+            a = rng.uniform(-np.pi, np.pi)
+            b = a + rng.choice([0.0044, 0.05, 1.0])
+            gap = any(abs(enumeration._axis_ratio(params, P, x)[0]) > 1.0
+                      for x in np.linspace(a, b, 400))
+            may = enumeration._may_gap(params, P, a, b)
+            assert may or not gap, (a, b)
+            said[may] += 1
+    assert said[True] > 20 and said[False] > 20

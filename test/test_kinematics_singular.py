@@ -11,7 +11,7 @@ solution, every row FK-verified, and ``ik`` the solution nearest the seed.
 import math
 
 from conftest import FK_TOL, wrap
-from ma1400_ik.kinematics import kernels, RobotModel
+from ma1400_ik.kinematics import enumeration, kernels, RobotModel
 from ma1400_ik.kinematics.config import DEFAULTS
 import ma1400_ik.kinematics.stretch_on_axis as axis_search
 from ma1400_ik.kinematics.transforms import pose_errors
@@ -697,6 +697,31 @@ def test_axis_search_follows_the_other_root_from_a_tangency_to_the_reach(monkeyp
         assert near(model.ik_all(T, within_limits=False), q) < 1e-9, compiled
     monkeypatch.setattr(kernels, 'ENABLED', True)
     assert judge(model, theta) == []
+
+
+#: DH angles (paper arm) with C 1e-5 m from axis 1 and the elbow 1e-9 rad from full stretch
+#: (a pose of stretch_on_axis). A root at theta1 -0.31878 (C 3.0e-3 m from the axis) lies on
+#: a sliver of one closed-form root's row: between a tangency (where the row of the other
+#: root ends) and the point where its theta6 leaves the window of the axis search, inside
+#: one grid cell, so neither column sees it. With that window at 3 mm the numpy path missed
+#: the root (0.095 rad from every row); the kernels' theta6 search happened to find it.
+SLIVER_AT_A_TANGENCY = [0.19283884352309677, 1.661418290080396, -1.3231149665460233,
+                        2.0546917507000995, -1.45340452966609, -1.943479820059879]
+
+
+def test_axis_search_brackets_the_other_roots_sliver_at_a_tangency(monkeypatch):
+    model = geometry('paper')
+    theta = np.array(SLIVER_AT_A_TANGENCY)
+    assert centre_distance(model, theta) == pytest.approx(1e-5, rel=1e-6)
+    T = model.fk(model.theta_to_q(theta))
+    there = axis_roots_found(monkeypatch, model, T, -0.31878, 1e-4)
+    assert len(there) == 1
+    # The axis search alone has it, on the kernels as well.
+    from test_enumeration import axis_grid
+    params, P, lo, hi, f = axis_grid(model, T)
+    rows, branch = np.empty((enumeration._CAP_RAW, 6)), np.empty((enumeration._CAP_RAW, 2))
+    n = enumeration._scan_axis(params, P, lo, hi, f, rows, branch, 0)
+    assert near(model.theta_to_q(rows[:n]), there[0]) <= SINGULAR_Q_TOL
 
 
 #: DH angles (paper arm) with C 1e-9 m from axis 1 and theta5 = 0. Three roots lie 0.007

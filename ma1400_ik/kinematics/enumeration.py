@@ -78,6 +78,9 @@ _GOLDEN, _TOUCH, _DIP_DEPTH = ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
 #: step (plus _DIP_DEPTH), with no sign change, the rest of the grid is not evaluated.
 _PSI_STRIDE, _PSI_MARGIN = 4, 4.0
 _SCAN_STEP = ow._SCAN_STEP
+#: Moves of a window end's closed-form theta1, by the bisection's stop width, before that
+#: bisection takes over (``_axis_window_edge``).
+_EDGE_STEPS = 8
 _REACH = 1.0 + 1e-12           # |K| up to this is within reach (as offset_wrist)
 _K_ROUNDING = 1e-15            # |K| this close below _REACH is at the boundary to rounding
 _CAP_INTERVALS = 4096          # undecided intervals of one subdivision level
@@ -1663,14 +1666,63 @@ def _axis_ratio(params, P, theta1):
 
 
 @_kernel
+def _gap_terms(params, P):
+    """
+    Return (alpha, beta, gamma, scale) of h = D^2 - a5^2 (A^2 + B^2) along theta1.
+
+    h(theta1) = alpha + beta cos(2 theta1) + gamma sin(2 theta1) is positive exactly where
+    the plane of theta1 misses C's circle (|ratio| > 1, :func:`_axis_ratio`); ``scale``
+    bounds the size of its terms, for the rounding of h.
+    """
+    a5sq = params[_I_A5] * params[_I_A5]
+    ux, uy, vx, vy, cx, cy = P[0], P[1], P[3], P[4], P[9], P[10]
+    alpha = 0.5 * (cx * cx + cy * cy) - 0.5 * a5sq * (ux * ux + uy * uy + vx * vx + vy * vy)
+    beta = 0.5 * (cy * cy - cx * cx) - 0.5 * a5sq * (uy * uy - ux * ux + vy * vy - vx * vx)
+    gamma = a5sq * (ux * uy + vx * vy) - cx * cy
+    scale = cx * cx + cy * cy + a5sq * (ux * ux + uy * uy + vx * vx + vy * vy)
+    return alpha, beta, gamma, scale
+
+
+#: h below this times its scale, all along a stretch of theta1, rules out a tangency gap
+#: there: |ratio| < 1 - 5e-13 (_may_gap), far beyond the rounding of a computed ratio.
+_GAP_GUARD = 1e-12
+
+
+@_kernel
+def _may_gap(params, P, a, b):
+    """
+    Tell whether the plane of some theta1 in [a, b] may miss C's circle (False: provably not).
+
+    h = alpha + rho cos(2 theta1 - psi) (:func:`_gap_terms`) is largest over [a, b] at an
+    end or, where one lies inside, at a peak 2 theta1 = psi (mod 2 pi), with the value
+    alpha + rho.
+    """
+    alpha, beta, gamma, scale = _gap_terms(params, P)
+    rho = math.hypot(beta, gamma)
+    guard = -_GAP_GUARD * scale
+    if alpha + rho < guard:
+        return False
+    psi = math.atan2(gamma, beta)
+    peak = 0.5 * psi + math.pi * math.ceil((2.0 * a - psi) / TWO_PI)
+    if peak <= b:
+        return True
+    top = max(alpha + beta * math.cos(2.0 * a) + gamma * math.sin(2.0 * a),
+              alpha + beta * math.cos(2.0 * b) + gamma * math.sin(2.0 * b))
+    return not top < guard
+
+
+@_kernel
 def _axis_gap(params, P, inside, outside):
     """
     Find where |ratio| is largest between ``inside`` and ``outside`` (``offset_wrist._axis_gap``).
 
-    Golden section, stopping at the first point of a tangency gap. :return: (theta1, its
-    ratio).
+    Golden section, stopping at the first point of a tangency gap; none where
+    :func:`_may_gap` rules a gap out. :return: (theta1, its ratio).
     """
     a, b = min(inside, outside), max(inside, outside)
+    if not _may_gap(params, P, a, b):
+        x = 0.5 * (a + b)
+        return x, _axis_ratio(params, P, x)[0]
     c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
     hc = abs(_axis_ratio(params, P, c)[0])
     hd = abs(_axis_ratio(params, P, d)[0])
@@ -1717,17 +1769,93 @@ def _axis_tangency(params, P, inside, outside, ratio_out):
 
 
 @_kernel
-def _axis_window_edge(params, P, inside, outside, root, lo, hi, scratch):
+def _axis_t6(params, P, theta1, root, lo, hi):
+    """
+    Return theta6 putting C in the plane of theta1, by closed-form root ``root`` (+-1).
+
+    ``offset_wrist._axis_t6``: NaN where the plane misses C's circle or theta6 leaves
+    [lo, hi].
+    """
+    ratio, phase = _axis_ratio(params, P, theta1)
+    if not abs(ratio) <= 1.0:
+        return math.nan
+    t6 = root * math.acos(ratio) - phase
+    centre = 0.5 * (lo + hi)
+    t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
+    return t6 if lo <= t6 <= hi else math.nan
+
+
+@_kernel
+def _edge_candidate(params, P, e, inside, d):
+    """
+    Return the theta1 nearest ``inside`` whose plane holds C(e), and its distance from it.
+
+    The plane holds C(e) at atan2(C_y(e), C_x(e)) and half a turn on; the distance is along
+    direction ``d`` (+-1), from ``inside``.
+    """
+    a5 = params[_I_A5]
+    ce, se = math.cos(e), math.sin(e)
+    cx = P[9] - a5 * (ce * P[0] - se * P[3])
+    cy = P[10] - a5 * (ce * P[1] - se * P[4])
+    c = math.atan2(cy, cx)
+    c += math.pi * round((inside - c) / math.pi)
+    return c, (c - inside) * d
+
+
+@_kernel
+def _edge_settle(params, P, x, d, root, lo, hi):
+    """
+    Move theta1 ``x`` to the window's end, to rounding.
+
+    Moves by the bisection's stop width (along ``d`` or back) to the last point inside the
+    window whose neighbour along ``d`` is outside. :return: that point, or NaN if
+    ``_EDGE_STEPS`` moves do not get there.
+    """
+    step = d * 4e-16 * max(1.0, abs(x))
+    if math.isfinite(_axis_t6(params, P, x, root, lo, hi)):
+        for _ in range(_EDGE_STEPS):
+            y = x + step
+            if not math.isfinite(_axis_t6(params, P, y, root, lo, hi)):
+                return x
+            x = y
+    else:
+        for _ in range(_EDGE_STEPS):
+            x -= step
+            if math.isfinite(_axis_t6(params, P, x, root, lo, hi)):
+                return x
+    return math.nan
+
+
+@_kernel
+def _axis_window_edge(params, P, inside, outside, root, lo, hi):
     """
     Close [inside, outside] to where theta6 leaves [lo, hi] (``offset_wrist._axis_window_edge``).
 
     ``inside``'s closed-form theta6 of root ``root`` lies in the window, ``outside``'s
-    leaves it while its plane still cuts C's circle. Bisection to rounding. :return: the
-    last theta1 found inside.
+    leaves it while its plane still cuts C's circle. Where it leaves, theta6 is an end e of
+    the window and the plane holds C(e): theta1 is atan2(C_y(e), C_x(e)) or half a turn
+    from it (:func:`_edge_candidate`). Such candidates between the two, nearer ``inside``
+    first, are settled to rounding (:func:`_edge_settle`); where none settles (the other
+    root's crossing, or C(e) on the axis), bisection to rounding. :return: the last theta1
+    found inside.
     """
+    d = 1.0 if outside > inside else -1.0
+    width = (outside - inside) * d
+    x_lo, t_lo = _edge_candidate(params, P, lo, inside, d)
+    x_hi, t_hi = _edge_candidate(params, P, hi, inside, d)
+    if t_hi < t_lo:
+        x_lo, t_lo, x_hi, t_hi = x_hi, t_hi, x_lo, t_lo
+    if 0.0 <= t_lo <= width:
+        x = _edge_settle(params, P, x_lo, d, root, lo, hi)
+        if math.isfinite(x):
+            return x
+    if 0.0 <= t_hi <= width:
+        x = _edge_settle(params, P, x_hi, d, root, lo, hi)
+        if math.isfinite(x):
+            return x
     for _ in range(ow._AXIS_ITERATIONS):
         mid = 0.5 * (inside + outside)
-        if math.isfinite(_axis_point(params, P, mid, root, 1.0, lo, hi, False, scratch)[1]):
+        if math.isfinite(_axis_t6(params, P, mid, root, lo, hi)):
             inside = mid
         else:
             outside = mid
@@ -1765,6 +1893,8 @@ def _axis_gap_cells(params, P, cells):
     ``cells`` with each one's first column.
     """
     G = _AXIS_THETA1.shape[0]
+    if not _may_gap(params, P, -math.pi, math.pi):
+        return 0
     a5 = params[_I_A5]
     r2 = np.empty(G)                    # ratio^2 at the columns (inf: no plane condition)
     for j in range(G):
@@ -1803,13 +1933,8 @@ def _axis_point(params, P, theta1, root, elbow, lo, hi, angles, theta, use_phi=F
         theta6 leaves [lo, hi], or the arm cannot reach). With ``angles``, fills ``theta``
         (6,) and the sign of C's radial coordinate in the plane is meaningful.
     """
-    ratio, phase = _axis_ratio(params, P, theta1)
-    if not abs(ratio) <= 1.0:
-        return math.nan, math.nan, 0.0
-    t6 = root * math.acos(ratio) - phase
-    centre = 0.5 * (lo + hi)
-    t6 = centre + (math.pi - (math.pi - (t6 - centre)) % TWO_PI)
-    if not lo <= t6 <= hi:
+    t6 = _axis_t6(params, P, theta1, root, lo, hi)
+    if not math.isfinite(t6):
         return math.nan, math.nan, 0.0
     a5 = params[_I_A5]
     ct, st = math.cos(t6), math.sin(t6)
@@ -2228,12 +2353,11 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
             ratio_out = _axis_ratio(params, P, outside)[0]
             root = _AXIS_ROOTS[row]
             if (not abs(ratio_out) > 1.0
-                    and not math.isfinite(_axis_point(params, P, outside, root, 1.0, lo, hi,
-                                                      False, scratch)[1])):
+                    and not math.isfinite(_axis_t6(params, P, outside, root, lo, hi))):
                 # The far end's plane cuts C's circle with its theta6 outside the window
                 # (theta6 turns fast near a tangency): bracket the stretch up to the
                 # window's end.
-                edge = _axis_window_edge(params, P, start, outside, root, lo, hi, scratch)
+                edge = _axis_window_edge(params, P, start, outside, root, lo, hi)
                 if row % 2 == 0:
                     n = _axis_reach_before(params, P, start, edge, root, lo, hi, h, theta,
                                            branch, n, window)
@@ -2266,6 +2390,25 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 else:
                     b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
                 nb += 1
+            # The other root goes on from the tangency, back toward start. Where its theta6
+            # leaves the window before start, no column sees that sliver of its row:
+            # bracket it from the window's end to the tangency.
+            other = (row + 2) % 4
+            if (not math.isfinite(f[other, j if fin_j else j + 1])
+                    and not math.isfinite(_axis_t6(params, P, start, -root, lo, hi))
+                    and math.isfinite(_axis_t6(params, P, inside, -root, lo, hi))):
+                edge = _axis_window_edge(params, P, inside, start, -root, lo, hi)
+                f_t = _axis_f(params, P, inside, other, lo, hi, scratch)
+                f_e = _axis_f(params, P, edge, other, lo, hi, scratch)
+                if math.isfinite(f_t) and math.isfinite(f_e) and f_t * f_e <= 0.0:
+                    if nb == cap:
+                        return HANDOFF
+                    b_row[nb] = other
+                    if edge <= inside:
+                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = edge, inside, f_e, f_t
+                    else:
+                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, edge, f_t, f_e
+                    nb += 1
             if row % 2 == 0:
                 n = _axis_reach_before(params, P, start, inside, root, lo, hi, h, theta,
                                        branch, n, window)

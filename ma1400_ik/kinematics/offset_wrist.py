@@ -91,7 +91,7 @@ _NEAR_REACH = 1e-6
 _BEYOND_REACH = 1e-4
 # The axis search (C on or near axis 1): passes of C closer than _AXIS_NEAR (m) to the axis
 # are searched over theta1; theta6-search roots closer than _AXIS_HANDOFF are left to it.
-_AXIS_NEAR = 1e-2
+_AXIS_NEAR = 3e-3
 _AXIS_HANDOFF = 1e-3
 _AXIS_SKIP = 3e-3        # m: flat stretches of g this close to the axis are not scanned
 _AXIS_MARGIN = 0.1       # rad of theta6 searched over theta1 beyond each side of a pass
@@ -420,7 +420,8 @@ def _illinois(evaluate, lo, hi, flo, fhi, iterations):
     """
     Close many brackets [lo, hi] of one function at once by the Illinois method.
 
-    :param evaluate: callable(ndarray t) -> ndarray of the function's values.
+    :param evaluate: callable(ndarray t) -> ndarray of the function's values. Where one is
+        not finite (undefined) it counts as 0 for the bracket, and never as a root.
     :param flo, fhi: its values at ``lo`` and ``hi`` (opposite signs).
     :return: ndarray, the last points tried (the roots to ``_F_TOL`` or to rounding).
     """
@@ -432,13 +433,16 @@ def _illinois(evaluate, lo, hi, flo, fhi, iterations):
                      0.5 * (lo + hi))
         x = np.where((x > lo) & (x < hi), x, 0.5 * (lo + hi))
         fx = evaluate(x)
+        defined = np.isfinite(fx)
+        fx = np.where(defined, fx, 0.0)
         same = fx * flo > 0.0
         lo, flo = np.where(same, x, lo), np.where(same, fx, flo)
         hi, fhi = np.where(same, hi, x), np.where(same, fhi, fx)
         fhi = np.where(same & (side > 0), 0.5 * fhi, fhi)
         flo = np.where(~same & (side < 0), 0.5 * flo, flo)
         side = np.where(same, 1.0, -1.0)
-        if np.all((np.abs(fx) <= _F_TOL) | (hi - lo <= 4e-16 * np.maximum(1.0, np.abs(lo)))):
+        if np.all((defined & (np.abs(fx) <= _F_TOL))
+                  | (hi - lo <= 4e-16 * np.maximum(1.0, np.abs(lo)))):
             break
     return x
 
@@ -819,6 +823,25 @@ def _scan_axis(geom, pose, lo, hi):
         f_in = np.where(fin[tr, tc[tangent]], f[tr, tc[tangent]], f[tr, tc[tangent] + 1])
         inside = _axis_tangency(geom, pose, inside, outside, ratio_out[tangent])
         f_end = _axis_values(geom, pose, inside, roots[tr, 0], elbows[tr, 0], lo, hi)[0]
+        # The other root goes on from the tangency, back toward start. Where its theta6
+        # leaves the window before start, no column sees that sliver of its row: bracket it
+        # from the window's end to the tangency.
+        start_col = np.where(fin[tr, tc[tangent]], tc[tangent], tc[tangent] + 1)
+        for i in np.flatnonzero(~np.isfinite(f[(tr + 2) % 4, start_col])):
+            other, r = (tr[i] + 2) % 4, -roots[tr[i], 0]
+            t_in, t_out = inside[i:i + 1], grid[start_col[i]:start_col[i] + 1]
+            if (np.isfinite(_axis_t6(geom, pose, t_out, r, lo, hi)[0])
+                    or not np.isfinite(_axis_t6(geom, pose, t_in, r, lo, hi)[0])):
+                continue
+            edge = _axis_window_edge(geom, pose, t_in, t_out, np.array([r]), lo, hi)
+            f_t = _axis_values(geom, pose, t_in, r, elbows[other, 0], lo, hi)[0][0]
+            f_e = _axis_values(geom, pose, edge, r, elbows[other, 0], lo, hi)[0][0]
+            if np.isfinite(f_t) and np.isfinite(f_e) and f_t * f_e <= 0.0:
+                row = np.append(row, other)
+                a = np.append(a, min(edge[0], t_in[0]))
+                b = np.append(b, max(edge[0], t_in[0]))
+                fa = np.append(fa, f_e if edge[0] <= t_in[0] else f_t)
+                fb = np.append(fb, f_t if edge[0] <= t_in[0] else f_e)
         # The other root goes on from the tangency and may leave the reach before the next
         # grid column (C near axis 1 near full stretch): no column sees it defined, so its
         # reach boundary is searched from here.
@@ -904,10 +927,8 @@ def _axis_close(geom, pose, a, b, fa, fb, row, lo, hi):
     """
     root, elbow = _AXIS_ROOTS[row, 0], _AXIS_ELBOWS[row, 0]
 
-    def evaluate(t):
-        fx = _axis_values(geom, pose, t, root, elbow, lo, hi)[0]
-        return np.where(np.isfinite(fx), fx, 0.0)
-    x = _illinois(evaluate, a, b, fa, fb, _AXIS_ITERATIONS)
+    x = _illinois(lambda t: _axis_values(geom, pose, t, root, elbow, lo, hi)[0], a, b, fa, fb,
+                  _AXIS_ITERATIONS)
     f, t6 = _axis_values(geom, pose, x, root, elbow, lo, hi)
     f = np.nan_to_num(f, nan=1.0)
     # Where f is steep to rounding in theta1 (a root next to a tangency near full stretch)
