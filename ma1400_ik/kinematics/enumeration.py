@@ -1836,8 +1836,9 @@ def _axis_window_edge(params, P, inside, outside, root, lo, hi):
     the window and the plane holds C(e): theta1 is atan2(C_y(e), C_x(e)) or half a turn
     from it (:func:`_edge_candidate`). Such candidates between the two, nearer ``inside``
     first, are settled to rounding (:func:`_edge_settle`); where none settles (the other
-    root's crossing, or C(e) on the axis), bisection to rounding. :return: the last theta1
-    found inside.
+    root's crossing, or C(e) on the axis), bisection to rounding, as the numpy path's twin
+    does throughout (the two agree to a few stop widths). :return: the last theta1 found
+    inside.
     """
     d = 1.0 if outside > inside else -1.0
     width = (outside - inside) * d
