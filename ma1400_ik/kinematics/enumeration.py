@@ -135,48 +135,32 @@ def _trig(a, b, t):
 
 
 @_kernel
-def _trig_points(a, b, x, live, every, n, g, g1, work):
+def _trig_points(a, b, x, live, every, n, second, out0, out1, work):
     """
-    Evaluate :func:`_trig` at x[i] for each i < n that is ``live`` (or each, with ``every``).
+    Evaluate two of g's sums at x[i] for each i < n that is ``live`` (or each, with ``every``).
 
-    Fills g, g1 (n,) there, bit for bit :func:`_trig`'s values: the same operations per
-    point, with the harmonics of all points advanced together (independent chains instead
-    of one serial recurrence per point). :param work: ndarray (4, >= n), scratch.
+    Fills out0, out1 (n,) there with g and g', bit for bit :func:`_trig`'s values, or with
+    ``second`` with g' and g'', bit for bit :func:`_trig2`'s: the same operations per point,
+    with the harmonics of all points advanced together (independent chains instead of one
+    serial recurrence per point). :param work: ndarray (4, >= n), scratch.
     """
     c1, s1, ck, sk = work[0], work[1], work[2], work[3]
     for i in range(n):
         if every or live[i]:
             c1[i], s1[i] = math.cos(x[i]), math.sin(x[i])
             ck[i], sk[i] = 1.0, 0.0
-            g[i], g1[i] = a[0], 0.0
+            out0[i], out1[i] = (0.0 if second else a[0]), 0.0
     for k in range(1, _D + 1):
         for i in range(n):
             if every or live[i]:
                 c, s = ck[i] * c1[i] - sk[i] * s1[i], sk[i] * c1[i] + ck[i] * s1[i]
                 ck[i], sk[i] = c, s
-                g[i] += a[k] * c + b[k] * s
-                g1[i] += k * (b[k] * c - a[k] * s)
-
-
-@_kernel
-def _slopes_at(a, b, x, n, g1, g2, work):
-    """
-    Evaluate g' and g'' (:func:`_trig2`) at x[i], i < n: fills g1, g2 (n,), bit for bit.
-
-    The harmonics of all points advance together, as in :func:`_trig_points`.
-    :param work: ndarray (4, >= n), scratch.
-    """
-    c1, s1, ck, sk = work[0], work[1], work[2], work[3]
-    for i in range(n):
-        c1[i], s1[i] = math.cos(x[i]), math.sin(x[i])
-        ck[i], sk[i] = 1.0, 0.0
-        g1[i], g2[i] = 0.0, 0.0
-    for k in range(1, _D + 1):
-        for i in range(n):
-            c, s = ck[i] * c1[i] - sk[i] * s1[i], sk[i] * c1[i] + ck[i] * s1[i]
-            ck[i], sk[i] = c, s
-            g1[i] += k * (b[k] * c - a[k] * s)
-            g2[i] -= k * k * (a[k] * c + b[k] * s)
+                if second:
+                    out0[i] += k * (b[k] * c - a[k] * s)
+                    out1[i] -= k * k * (a[k] * c + b[k] * s)
+                else:
+                    out0[i] += a[k] * c + b[k] * s
+                    out1[i] += k * (b[k] * c - a[k] * s)
 
 
 @_kernel
@@ -447,7 +431,9 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
         if level == 0:
             for c in range(nc):
                 grid_mid[0, c] = 0.5 * (lo[cand[c]] + hi[cand[c]])
-            _slopes_at(a, b, grid_mid[0], nc, grid_mid[1], grid_mid[2], grid_mid[3:])
+            # (every point: the live argument, here cand, is not read)
+            _trig_points(a, b, grid_mid[0], cand, True, nc, True, grid_mid[1], grid_mid[2],
+                         grid_mid[3:])
         m = 0
         for c in range(nc):
             i = cand[c]
@@ -544,7 +530,7 @@ def _roots_of_g(params, P, a, b, m2, noise, near_axis, roots, flat_lo, flat_hi, 
     live = np.ones(max(nb, 1), dtype=np.bool_)
     for step in range(ow._G_NEWTON_MAX):
         settled = True
-        _trig_points(a, b, x, live, step < ow._G_NEWTON, nb, gx, g1, spans[7:])
+        _trig_points(a, b, x, live, step < ow._G_NEWTON, nb, False, gx, g1, spans[7:])
         for i in range(nb):
             if step >= ow._G_NEWTON and not live[i]:
                 continue
