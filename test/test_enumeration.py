@@ -415,11 +415,12 @@ def test_window_edge_is_the_bisections_point_to_rounding(name):
 
     At every grid cell where an axis-search row leaves its theta6 window while the plane
     still cuts C's circle: the point returned is inside the window, a point one stop width
-    on is outside, and bisection over the cell ends within a few stop widths of it.
+    on is outside, and bisection over the cell ends within a few stop widths of it. The
+    closed form itself (not its bisection fallback) must settle at most of these cells.
     """
     model = RobotModel.builtin(name)
     grid = enumeration._AXIS_THETA1
-    cells = 0
+    cells = settled = 0
     for T in c_on_axis_poses(model, np.random.default_rng(41), 12):
         params, P, lo, hi, f = axis_grid(model, T)
         for row in range(4):
@@ -432,6 +433,12 @@ def test_window_edge_is_the_bisections_point_to_rounding(name):
                                                             hi))):
                     continue
                 cells += 1
+                d = 1.0 if outside > inside else -1.0
+                settled += any(
+                    0.0 <= far <= abs(outside - inside) and np.isfinite(
+                        enumeration._edge_settle(params, P, at, d, root, lo, hi))
+                    for at, far in (enumeration._edge_candidate(params, P, e, inside, d)
+                                    for e in (lo, hi)))
                 x = enumeration._axis_window_edge(params, P, inside, outside, root, lo, hi)
                 width = 4e-16 * max(1.0, abs(x))
                 step = width if outside > inside else -width
@@ -447,6 +454,7 @@ def test_window_edge_is_the_bisections_point_to_rounding(name):
                         b = mid
                 assert abs(x - a) <= 8 * width
     assert cells >= 40                  # the family crosses window ends at most poses
+    assert settled >= 0.9 * cells
 
 
 @pytest.mark.parametrize('name', ARMS)

@@ -721,6 +721,7 @@ def test_axis_search_brackets_the_other_roots_sliver_at_a_tangency(monkeypatch):
     params, P, lo, hi, f = axis_grid(model, T)
     rows, branch = np.empty((enumeration._CAP_RAW, 6)), np.empty((enumeration._CAP_RAW, 2))
     n = enumeration._scan_axis(params, P, lo, hi, f, rows, branch, 0)
+    assert n >= 1                                      # rows, not HANDOFF
     assert near(model.theta_to_q(rows[:n]), there[0]) <= SINGULAR_Q_TOL
 
 

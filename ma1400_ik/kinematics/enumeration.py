@@ -2377,20 +2377,21 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 else:
                     b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
                 nb += 1
-            # The other root goes on from the tangency, back toward start. Where its theta6
-            # leaves the window before start, no column sees that sliver of its row:
-            # bracket it from the window's end to the tangency.
-            other = (row + 2) % 4
-            if (not math.isfinite(f[other, j if fin_j else j + 1])
+            # The other root goes on from the tangency, back toward start (its row with the
+            # same elbow: partner). Where its theta6 leaves the window before start, no
+            # column sees that sliver of its row: bracket it from the window's end to the
+            # tangency.
+            partner = (row + 2) % 4
+            if (not math.isfinite(f[partner, j if fin_j else j + 1])
                     and not math.isfinite(_axis_t6(params, P, start, -root, lo, hi))
                     and math.isfinite(_axis_t6(params, P, inside, -root, lo, hi))):
                 edge = _axis_window_edge(params, P, inside, start, -root, lo, hi)
-                f_t = _axis_f(params, P, inside, other, lo, hi, scratch)
-                f_e = _axis_f(params, P, edge, other, lo, hi, scratch)
+                f_t = _axis_f(params, P, inside, partner, lo, hi, scratch)
+                f_e = _axis_f(params, P, edge, partner, lo, hi, scratch)
                 if math.isfinite(f_t) and math.isfinite(f_e) and f_t * f_e <= 0.0:
                     if nb == cap:
                         return HANDOFF
-                    b_row[nb] = other
+                    b_row[nb] = partner
                     if edge <= inside:
                         b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = edge, inside, f_e, f_t
                     else:
