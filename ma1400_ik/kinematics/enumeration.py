@@ -2259,6 +2259,24 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
 
 
 @_kernel
+def _push_bracket(brackets, rows, nb, row, x0, f0, x1, f1):
+    """
+    Append the bracket of row ``row`` between x0 and x1 (values f0, f1), ends in order.
+
+    ``brackets`` (4, cap) holds each bracket's a, b, f(a), f(b), ``rows`` (cap,) its row.
+    :return: the new count, or -1 when they are full.
+    """
+    if nb == rows.shape[0]:
+        return -1
+    rows[nb] = row
+    if x0 <= x1:
+        brackets[0, nb], brackets[1, nb], brackets[2, nb], brackets[3, nb] = x0, x1, f0, f1
+    else:
+        brackets[0, nb], brackets[1, nb], brackets[2, nb], brackets[3, nb] = x1, x0, f1, f0
+    return nb + 1
+
+
+@_kernel
 def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     """
     Append the solutions whose C lies near axis 1, for theta6 in [lo, hi].
@@ -2270,7 +2288,8 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
     scratch = np.empty(6)
     cap = 512
     b_row = np.empty(cap, dtype=np.int64)
-    b_a, b_b, b_fa, b_fb = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    brackets = np.empty((4, cap))         # each bracket's a, b, f(a), f(b)
+    b_a, b_b, b_fa, b_fb = brackets[0], brackets[1], brackets[2], brackets[3]
     nb = 0
     fine = np.empty(_AXIS_FINE.shape[0])
     # The columns where rows 0 and 2 (one per closed-form root) change between defined and
@@ -2285,11 +2304,10 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
         for j in range(G - 1):
             fa, fb = f[row, j], f[row, j + 1]
             if fa * fb <= 0.0 and math.isfinite(fa) and math.isfinite(fb):
-                if nb == cap:
+                nb = _push_bracket(brackets, b_row, nb, row, _AXIS_THETA1[j], fa,
+                                   _AXIS_THETA1[j + 1], fb)
+                if nb < 0:
                     return HANDOFF
-                b_row[nb], b_a[nb], b_b[nb] = row, _AXIS_THETA1[j], _AXIS_THETA1[j + 1]
-                b_fa[nb], b_fb[nb] = fa, fb
-                nb += 1
         # A local minimum of |f| without a sign change may hide a close pair: resample.
         # (Periodic: column 0's left neighbour is column G - 2, the last column is the
         # first.)
@@ -2311,13 +2329,11 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
             for k in range(fine.shape[0] - 1):
                 if (math.isfinite(fine[k]) and math.isfinite(fine[k + 1])
                         and fine[k] * fine[k + 1] <= 0.0):
-                    if nb == cap:
+                    x = _AXIS_THETA1[j]
+                    nb = _push_bracket(brackets, b_row, nb, row, x + _AXIS_FINE[k], fine[k],
+                                       x + _AXIS_FINE[k + 1], fine[k + 1])
+                    if nb < 0:
                         return HANDOFF
-                    b_row[nb] = row
-                    b_a[nb] = _AXIS_THETA1[j] + _AXIS_FINE[k]
-                    b_b[nb] = _AXIS_THETA1[j] + _AXIS_FINE[k + 1]
-                    b_fa[nb], b_fb[nb] = fine[k], fine[k + 1]
-                    nb += 1
         # Where the plane stops cutting C's circle the two closed-form roots meet: close
         # each such end to the tangency and bracket the stretch up to it. (The ends are found
         # by a tight pass first: few columns are ends.)
@@ -2352,14 +2368,9 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                         return HANDOFF
                 f_edge = _axis_f(params, P, edge, row, lo, hi, scratch)
                 if math.isfinite(f_edge) and f_in * f_edge <= 0.0:
-                    if nb == cap:
+                    nb = _push_bracket(brackets, b_row, nb, row, start, f_in, edge, f_edge)
+                    if nb < 0:
                         return HANDOFF
-                    b_row[nb] = row
-                    if start <= edge:
-                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = start, edge, f_in, f_edge
-                    else:
-                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = edge, start, f_edge, f_in
-                    nb += 1
             if not abs(ratio_out) > 1.0:
                 # The far end may be undefined for another reason (out of reach) with a
                 # tangency gap between (C near axis 1 at full stretch): look for it.
@@ -2369,14 +2380,9 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
             inside = _axis_tangency(params, P, start, outside, ratio_out)
             f_end = _axis_f(params, P, inside, row, lo, hi, scratch)
             if math.isfinite(f_end) and f_in * f_end <= 0.0:
-                if nb == cap:
+                nb = _push_bracket(brackets, b_row, nb, row, start, f_in, inside, f_end)
+                if nb < 0:
                     return HANDOFF
-                b_row[nb] = row
-                if start <= inside:
-                    b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = start, inside, f_in, f_end
-                else:
-                    b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, start, f_end, f_in
-                nb += 1
             # The other root goes on from the tangency, back toward start (its row with the
             # same elbow: partner). Where its theta6 leaves the window before start, no
             # column sees that sliver of its row: bracket it from the window's end to the
@@ -2389,14 +2395,9 @@ def _scan_axis(params, P, lo, hi, f, theta, branch, n):
                 f_t = _axis_f(params, P, inside, partner, lo, hi, scratch)
                 f_e = _axis_f(params, P, edge, partner, lo, hi, scratch)
                 if math.isfinite(f_t) and math.isfinite(f_e) and f_t * f_e <= 0.0:
-                    if nb == cap:
+                    nb = _push_bracket(brackets, b_row, nb, partner, edge, f_e, inside, f_t)
+                    if nb < 0:
                         return HANDOFF
-                    b_row[nb] = partner
-                    if edge <= inside:
-                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = edge, inside, f_e, f_t
-                    else:
-                        b_a[nb], b_b[nb], b_fa[nb], b_fb[nb] = inside, edge, f_t, f_e
-                    nb += 1
             if row % 2 == 0:
                 n = _axis_reach_before(params, P, start, inside, root, lo, hi, h, theta,
                                        branch, n, window)
