@@ -482,3 +482,66 @@ def test_may_gap_never_rules_out_a_gap_that_is_there(name):
             assert may or not gap, (a, b)
             said[may] += 1
     assert said[True] > 20 and said[False] > 20
+
+
+def grid_features(fs):
+    """Return the sign changes and the dips a psi grid shows, as ``_psi_roots`` reads them."""
+    changes = {i for i in range(fs.size - 1)
+               if np.isfinite(fs[i]) and np.isfinite(fs[i + 1]) and fs[i] * fs[i + 1] <= 0.0}
+    dips = {i for i in range(1, fs.size - 1)
+            if abs(fs[i]) <= min(abs(fs[i - 1]), abs(fs[i + 1]))
+            and abs(fs[i]) < enumeration._DIP_DEPTH
+            and fs[i - 1] * fs[i] > 0.0 and fs[i + 1] * fs[i] > 0.0}
+    return changes, dips
+
+
+def smooth_grid(rng, m):
+    """f on the psi grid of m points: a smooth function with roots, dips or an undefined end."""
+    x = np.linspace(-1.0, 1.0, m)
+    kind = rng.integers(4)
+    if kind == 0:                       # a low-degree polynomial, roots or none
+        fs = np.polyval(rng.normal(size=rng.integers(2, 6)), x)
+    elif kind == 1:                     # up to three turns across the grid
+        k = rng.uniform(0.2, 3.0)
+        fs = rng.normal() + rng.normal() * np.sin(k * np.pi * x + rng.uniform(0, 2 * np.pi))
+    else:                               # a near-tangency: a dip below _DIP_DEPTH, or past zero
+        fs = (10.0 ** rng.uniform(-8, 0) * (x - rng.uniform(-1, 1)) ** 2
+              + rng.uniform(-2e-6, 2e-6))
+    if kind == 3:                       # undefined beyond a reach edge on one side
+        cut = rng.uniform(-1.0, 1.0)
+        fs[x > cut if rng.integers(2) else x < cut] = np.nan
+    return fs * 10.0 ** rng.uniform(-3, 1)
+
+
+def test_psi_spans_leave_out_only_spans_without_roots_or_dips():
+    """
+    The reach boundaries' partial psi grid shows every sign change and dip of the full grid.
+
+    ``_psi_spans`` marks the spans to evaluate from the screening samples; the points of
+    the other spans (unless their mirror is marked) are interpolated. On smooth functions
+    with roots, near-tangent dips and undefined ends, the partial grid must show the same
+    sign changes and dips as the full one, and its interpolated points stay between their
+    span's ends. Both outcomes (spans left out, spans evaluated) must occur.
+    """
+    m = offset_wrist._PSI_POINTS
+    rng = np.random.default_rng(47)
+    coarse = np.array([enumeration._psi_coarse(j, m) for j in range(m)])
+    left_out = evaluated = features = 0
+    for _ in range(3000):
+        fs = smooth_grid(rng, m)
+        part = np.where(coarse, fs, np.nan)
+        fill = np.empty(m, dtype=np.bool_)
+        marked = enumeration._psi_spans(part, m, fill)
+        assert marked == fill.sum() and not fill[coarse].any()
+        real = fill | fill[::-1] | coarse
+        part[real] = fs[real]
+        enumeration._psi_interpolate(part, m, fill)
+        for i in np.flatnonzero(~real):
+            left, right = enumeration._psi_span(i, m)
+            assert coarse[left] and coarse[right] and left < i < right
+            assert min(part[left], part[right]) <= part[i] <= max(part[left], part[right])
+        assert grid_features(part) == grid_features(fs)
+        left_out += int((~real).sum())
+        evaluated += marked
+        features += sum(map(len, grid_features(fs)))
+    assert left_out > 0 and evaluated > 0 and features > 0

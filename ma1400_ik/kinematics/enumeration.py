@@ -74,9 +74,11 @@ _AXIS_NEAR = ow._AXIS_NEAR
 _SELECT_TOL, _POLISH_ABOVE = ow._SELECT_TOL, ow._POLISH_ABOVE
 _GOLDEN, _TOUCH, _DIP_DEPTH = ow._GOLDEN, ow._TOUCH, ow._DIP_DEPTH
 #: The psi grid of a reach boundary is first sampled at every _PSI_STRIDE-th point (and at
-#: psi = 0); where those samples stay further from zero than _PSI_MARGIN times their largest
-#: step (plus _DIP_DEPTH), with no sign change, the rest of the grid is not evaluated.
+#: psi = 0). The rest of the grid is evaluated only in the spans between neighbouring
+#: samples that do not stay further from zero than _PSI_MARGIN times the largest step of
+#: the span and its neighbours (plus _DIP_DEPTH) with no sign change (``_psi_spans``).
 _PSI_STRIDE, _PSI_MARGIN = 4, 4.0
+assert (ow._PSI_POINTS - 1) % _PSI_STRIDE == 0, 'the psi grid must end on a screening sample'
 _SCAN_STEP = ow._SCAN_STEP
 #: Moves of a window end's closed-form theta1, by the bisection's stop width, before that
 #: bisection takes over (``_axis_window_edge``).
@@ -1369,28 +1371,61 @@ def _psi_coarse(j, m):
 
 
 @_kernel
-def _psi_screened(fs, m):
-    """
-    Tell whether the screening samples of ``fs`` leave the boundary without roots.
+def _psi_span(i, m):
+    """Return (l, r): the screening samples either side of point i of the psi grid of m points."""
+    half = m // 2
+    left = (i // _PSI_STRIDE) * _PSI_STRIDE
+    right = left + _PSI_STRIDE
+    if left < half < i:
+        left = half
+    if i < half < right:
+        right = half
+    return left, right
 
-    They must all be finite, of one sign, and further from zero than ``_PSI_MARGIN`` times
-    the largest step between neighbours plus ``_DIP_DEPTH``: no sign change and no dip
-    that the full grid (whose points these are) would refine can then lie between them.
+
+@_kernel
+def _psi_spans(fs, m, fill):
     """
-    least, jump, prev = math.inf, 0.0, math.nan
+    Mark in ``fill`` (m,) the points of the psi grid to evaluate after the screening samples.
+
+    A span between neighbouring screening samples of ``fs`` is settled when its ends are
+    finite, of one sign, and further from zero than ``_PSI_MARGIN`` times the largest step
+    of that span and of its two neighbours (an undefined end: an infinite step), plus
+    ``_DIP_DEPTH``: no sign change and no dip that the full grid would refine can then lie
+    inside it, and its inner points are interpolated (:func:`_psi_interpolate`). The inner
+    points of every other span are marked. :return: the number of points marked.
+    """
+    ends = np.empty(m, dtype=np.int64)            # the screening samples, in order
+    nc = 0
     for j in range(m):
-        if not _psi_coarse(j, m):
+        fill[j] = False
+        if _psi_coarse(j, m):
+            ends[nc] = j
+            nc += 1
+    marked = 0
+    for k in range(nc - 1):
+        a, b = fs[ends[k]], fs[ends[k + 1]]
+        jump = 0.0
+        for s in range(max(k - 1, 0), min(k + 2, nc - 1)):
+            x, y = fs[ends[s]], fs[ends[s + 1]]
+            jump = max(jump, abs(y - x)) if math.isfinite(x) and math.isfinite(y) else math.inf
+        if (math.isfinite(a) and math.isfinite(b) and a * b > 0.0
+                and min(abs(a), abs(b)) > _PSI_MARGIN * jump + _DIP_DEPTH):
             continue
-        v = fs[j]
-        if not math.isfinite(v):
-            return False
-        if math.isfinite(prev):
-            if v * prev <= 0.0:
-                return False
-            jump = max(jump, abs(v - prev))
-        least = min(least, abs(v))
-        prev = v
-    return least > _PSI_MARGIN * jump + _DIP_DEPTH
+        for i in range(ends[k] + 1, ends[k + 1]):
+            fill[i] = True
+            marked += 1
+    return marked
+
+
+@_kernel
+def _psi_interpolate(fs, m, fill):
+    """Fill the points of ``fs`` left unevaluated (in a settled span, :func:`_psi_spans`)."""
+    for i in range(m):
+        if _psi_coarse(i, m) or fill[i] or fill[m - 1 - i]:
+            continue                # a sample, or evaluated (itself or its mirror marked)
+        left, right = _psi_span(i, m)
+        fs[i] = fs[left] + (fs[right] - fs[left]) * ((i - left) / (right - left))
 
 
 @_kernel
@@ -1465,18 +1500,20 @@ def _reach_boundary(params, P, t_lo, t_hi, inside_low, shoulder, h, theta, branc
     step = 2.0 * psi_max / (m - 1)
     # The grid is symmetric (psi_i = -psi_(m-1-i)), and theta6 is even in psi: both halves
     # come from one placement of theta6 each.
-    # Screening samples first (_psi_screened); the rest only where they do not settle it.
+    # Screening samples first; the rest only in the spans they do not settle (_psi_spans).
     fs = np.empty(m)
+    fill = np.empty(m, dtype=np.bool_)
     for sweep in range(2):
         for i in range(m // 2 + 1):
-            if _psi_coarse(i, m) != (sweep == 0):
+            if not (_psi_coarse(i, m) if sweep == 0 else fill[i] or fill[m - 1 - i]):
                 continue
             psi = -psi_max + i * step if i > 0 else -psi_max
             f_mirror, f_here = _psi_pair(params, P, -psi, t_b, direction, kappa, level, slope,
                                          shoulder, folded)
             fs[i], fs[m - 1 - i] = f_here, f_mirror
-        if sweep == 0 and _psi_screened(fs, m):
+        if sweep == 0 and _psi_spans(fs, m, fill) == 0:
             return n
+    _psi_interpolate(fs, m, fill)
     roots = np.empty(m)
     scratch = np.empty(6)
     nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, shoulder,
@@ -2227,11 +2264,12 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
     step = 2.0 * psi_max / (m - 1)
     scratch = np.empty(6)
     # theta1 is even in psi: one placement serves the grid point and its mirror.
-    # Screening samples first (_psi_screened); the rest only where they do not settle it.
+    # Screening samples first; the rest only in the spans they do not settle (_psi_spans).
     fs = np.empty(m)
+    fill = np.empty(m, dtype=np.bool_)
     for sweep in range(2):
         for i in range(m // 2 + 1):
-            if _psi_coarse(i, m) != (sweep == 0):
+            if not (_psi_coarse(i, m) if sweep == 0 else fill[i] or fill[m - 1 - i]):
                 continue
             psi = -psi_max + i * step if i > 0 else -psi_max
             x, c1, s1 = _axis_theta1(params, P, psi, t_b, direction, kappa, level, slope,
@@ -2241,8 +2279,9 @@ def _axis_reach_boundary(params, P, t_in, t_out, root, lo, hi, h, theta, branch,
                 continue
             fs[i], fs[m - 1 - i] = _axis_phi_pair(params, P, c1, s1, root, window,
                                                   math.pi - psi if folded else psi)
-        if sweep == 0 and _psi_screened(fs, m):
+        if sweep == 0 and _psi_spans(fs, m, fill) == 0:
             return n
+    _psi_interpolate(fs, m, fill)
     roots = np.empty(m)
     nr = _psi_roots(params, P, fs, psi_max, t_b, direction, kappa, level, slope, root, folded,
                     True, lo, hi, scratch, roots)
