@@ -496,7 +496,7 @@ def grid_features(fs):
 
 
 def smooth_grid(rng, m):
-    """f on the psi grid of m points: a smooth function with roots, dips or an undefined end."""
+    """Return f on a psi grid of m points: smooth, with roots, dips or an undefined end."""
     x = np.linspace(-1.0, 1.0, m)
     kind = rng.integers(4)
     if kind == 0:                       # a low-degree polynomial, roots or none

@@ -579,20 +579,29 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
     m3 = M[3]
     cap = 3 * _SUBDIVIDE + 1
     s_lo, s_hi, s_glo, s_ghi = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
-    s_d1, s_d2 = np.empty(cap), np.empty(cap)      # g', g'' at the midpoint (depth > 0)
+    s_d1, s_d2 = np.empty(cap), np.empty(cap)      # g', g'' at the midpoint
     s_depth = np.empty(cap, dtype=np.int64)
     work = np.empty((4, _SUBDIVIDE))
     inner = np.empty(_SUBDIVIDE - 1)
     mid0, mid1, mid2 = np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE), np.empty(_SUBDIVIDE)
     top = TWO_PI / _GRID
     n_top = max(1, int(math.ceil((hi - lo) / top)))
-    found = 0
-    g_next = _trig(a, b, lo)[0]
+    # g at every interval's ends and g', g'' at its midpoint, all points together
+    # (_trig_points: bit for bit _trig's and _trig2's values, one point at a time).
+    ends = np.empty((9, n_top + 1))
+    xs, g_end, mids, d1_mid, d2_mid = ends[0], ends[1], ends[2, :n_top], ends[3], ends[4]
+    for i in range(n_top + 1):
+        xs[i] = lo + top * i
     for i in range(n_top):
-        x1 = lo + top * (i + 1)
-        s_lo[0], s_hi[0], s_glo[0], s_depth[0] = lo + top * i, x1, g_next, 0
-        g_next = _trig(a, b, x1)[0]
-        s_ghi[0] = g_next
+        mids[i] = 0.5 * (xs[i] + xs[i + 1])
+    every = np.ones(1, dtype=np.bool_)            # (not read: every point is evaluated)
+    _trig_points(a, b, xs, every, True, n_top + 1, False, g_end, ends[3], ends[5:])
+    _trig_points(a, b, mids, every, True, n_top, True, d1_mid, d2_mid, ends[5:])
+    found = 0
+    for i in range(n_top):
+        s_lo[0], s_hi[0], s_glo[0], s_ghi[0], s_depth[0] = xs[i], xs[i + 1], g_end[i], \
+            g_end[i + 1], 0
+        s_d1[0], s_d2[0] = d1_mid[i], d2_mid[i]
         n = 1
         while n > 0:
             n -= 1
@@ -603,10 +612,7 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
             change = g0 * g1 <= 0.0
             if not change and min(abs(g0), abs(g1)) > w * w / 8.0 * m2 + noise:
                 continue
-            if depth == 0:
-                d1, d2 = _trig2(a, b, 0.5 * (x0 + x1))[1:]
-            else:
-                d1, d2 = s_d1[n], s_d2[n]
+            d1, d2 = s_d1[n], s_d2[n]
             local = min(m2, abs(d2) + 0.5 * w * m3 + 1e-12 * m2)
             monotone = change and abs(d1) > 0.5 * w * local
             if not monotone:
