@@ -634,10 +634,14 @@ _CONVERGE_TRIALS, _CONVERGE_MAX_DAMPING = 300, 1e6
 _CONVERGE_FLOOR = 1e-15
 #: :func:`converge` restarts its damping at most this many times after it stalls.
 _CONVERGE_RESTARTS = 3
+#: :func:`one_curve`'s trials: a midpoint off a valley of solutions lands back on it in a
+#: few; between two distinct roots it can crawl for all of ``_CONVERGE_TRIALS`` (0.3 ms)
+#: toward one of them, which says "distinct" no better.
+_ONE_CURVE_TRIALS = 60
 
 
 @_kernel
-def converge(params, P, T, q, max_move):
+def converge(params, P, T, q, max_move, trials=_CONVERGE_TRIALS):
     """
     Take a seed ``q`` (6,) near a solution of tool pose T to it; return its residual.
 
@@ -652,7 +656,7 @@ def converge(params, P, T, q, max_move):
     ``_CONVERGE_MAX_DAMPING`` |J|^2 (stalled in a curved valley) it starts again from
     lam = |e|^2, up to ``_CONVERGE_RESTARTS`` times and only while the last start lowered |e|.
     It stops when |e| is 0, when a trial fails below ``_CONVERGE_FLOOR``, or after
-    ``_CONVERGE_TRIALS`` trials.
+    ``trials`` trials.
 
     :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
     """
@@ -660,7 +664,7 @@ def converge(params, P, T, q, max_move):
     lam = err * err
     restarts, before = 0, err
     first = 1.0
-    for _ in range(_CONVERGE_TRIALS):
+    for _ in range(trials):
         if err == 0.0:
             break
         scale = _normal_equations(J, e, A, g)
@@ -725,7 +729,7 @@ def one_curve(params, P, T, a, b, gap, bound):
     for j in range(6):
         x = b[j] - a[j]
         mid[j] = a[j] + 0.5 * _wrap(x)
-    pm, om = converge(params, P, T, mid, 0.5 * gap)
+    pm, om = converge(params, P, T, mid, 0.5 * gap, _ONE_CURVE_TRIALS)
     if not pm + om <= bound:
         return False
     da = db = 0.0
