@@ -955,6 +955,24 @@ def test_hunt_reproductions():
     assert len(defects) <= HUNT_REPRODUCTION_DEFECTS, defects
 
 
+#: A fold pose (paper geometry, elbow 0..1e-12 rad from the fold; DH angles) whose solutions
+#: include a close pair 5.9e-6 rad apart. Telling the pair from one solution (``one_curve``)
+#: converges from their midpoint; that convergence stops at ``_ONE_CURVE_TRIALS`` trials,
+#: and the pair must still come out as two rows.
+CLOSE_PAIR_AT_A_FOLD = [2.551605779755808, 2.5756140781418955, 1.8184776850437696,
+                        -0.00653186545053952, 1.707142758486011, 0.4243702180922351]
+
+
+def test_a_close_pair_at_a_fold_stays_two_rows():
+    model = geometry('paper')
+    theta = np.array(CLOSE_PAIR_AT_A_FOLD)
+    assert judge(model, theta) == []
+    S = model.ik_all(model.fk(model.theta_to_q(theta)), within_limits=False)
+    gaps = np.abs((S[:, None] - S[None] + math.pi) % (2.0 * math.pi) - math.pi).max(axis=-1)
+    np.fill_diagonal(gaps, math.inf)
+    assert 1e-6 < gaps.min() < 1e-5            # the pair, kept as two rows
+
+
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
 def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
     """
