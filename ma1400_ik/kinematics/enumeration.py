@@ -595,7 +595,8 @@ def _window_roots(a, b, m2, noise, lo, hi, roots):
     for i in range(n_top):
         mids[i] = 0.5 * (xs[i] + xs[i + 1])
     every = np.ones(1, dtype=np.bool_)            # (not read: every point is evaluated)
-    _trig_points(a, b, xs, every, True, n_top + 1, False, g_end, ends[3], ends[5:])
+    # (g' at the ends is not needed: it goes to d1_mid, which the second pass overwrites.)
+    _trig_points(a, b, xs, every, True, n_top + 1, False, g_end, d1_mid, ends[5:])
     _trig_points(a, b, mids, every, True, n_top, True, d1_mid, d2_mid, ends[5:])
     found = 0
     for i in range(n_top):
