@@ -641,7 +641,7 @@ _ONE_CURVE_TRIALS = 60
 
 
 @_kernel
-def converge(params, P, T, q, max_move, trials=_CONVERGE_TRIALS):
+def converge(params, P, T, q, max_move, trials=_CONVERGE_TRIALS, patience=0):
     """
     Take a seed ``q`` (6,) near a solution of tool pose T to it; return its residual.
 
@@ -655,8 +655,10 @@ def converge(params, P, T, q, max_move, trials=_CONVERGE_TRIALS):
     or each would move a joint more than ``max_move`` (rad) from the seed. When lam exceeds
     ``_CONVERGE_MAX_DAMPING`` |J|^2 (stalled in a curved valley) it starts again from
     lam = |e|^2, up to ``_CONVERGE_RESTARTS`` times and only while the last start lowered |e|.
-    It stops when |e| is 0, when a trial fails below ``_CONVERGE_FLOOR``, or after
-    ``trials`` trials.
+    It stops when |e| is 0, when a trial fails below ``_CONVERGE_FLOOR``, after ``trials``
+    trials, or, with ``patience`` > 0, when |e| has not halved over the last ``patience``
+    trials (counted in whole blocks): a crawl along a valley of near-solutions, which only
+    polishes a point of it or stalls above it.
 
     :return: (pe, oe), the tool-pose residual ``fk_residual`` of q as left (m, rad).
     """
@@ -664,9 +666,14 @@ def converge(params, P, T, q, max_move, trials=_CONVERGE_TRIALS):
     lam = err * err
     restarts, before = 0, err
     first = 1.0
-    for _ in range(trials):
+    mark = err
+    for i in range(trials):
         if err == 0.0:
             break
+        if patience > 0 and i > 0 and i % patience == 0:
+            if not err <= 0.5 * mark:
+                break
+            mark = err
         scale = _normal_equations(J, e, A, g)
         if lam > _CONVERGE_MAX_DAMPING * scale:
             # Stalled in a curved valley: start the damping afresh while that helps.

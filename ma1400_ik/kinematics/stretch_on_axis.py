@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
-from .kernels import (_dh_step, _flange_error, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA,
-                      _I_DH_SA, _I_L, _I_SHIFT, _I_SIGN, _I_TOL, _kernel, _wrap, arm_branch,
-                      converge, null_direction)
+from .kernels import (_CONVERGE_TRIALS, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA,
+                      _I_L, _I_SHIFT, _I_SIGN, _I_TOL, _dh_step, _flange_error, _kernel,
+                      _wrap, arm_branch, converge, null_direction)
 
 #: C's circle within this (m) of a stretch-on-axis point of C: search there. Judged on hunt
 #: poses without this search, the reduction alone had defects on 2 of 20 poses with C 1e-5 m
@@ -66,6 +66,11 @@ CONVERGED = 1e-12
 #: close partner (seen: 2e-13, half way between a pair 1.7e-5 rad apart). The reduction's
 #: rows are not FK-checked yet here, so they do not count.
 STALLED, STALL_RADIUS = 1e-14, 1e-4
+#: Every Levenberg-Marquardt run here stops once |e| has not halved over this many trials
+#: (``kernels.converge``'s patience). Near the double singularity it otherwise crawls along
+#: the valley of near-solutions for up to 300 trials, polishing a point of it at 1e-16 ..
+#: 1e-12 or stalling above it at 1e-12 .. 1e-10.
+PATIENCE = 16
 
 
 @_kernel
@@ -307,7 +312,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                 break               # the seed itself only where no prediction solved
             for j in range(6):
                 q[j] = starts[i, j]
-            pe, oe = converge(params, P, T, q, SEED_MOVE)
+            pe, oe = converge(params, P, T, q, SEED_MOVE, _CONVERGE_TRIALS, PATIENCE)
             if not (pe <= tol and oe <= tol):
                 continue
             # A prediction landed when it solved within SEED_MOVE of the seed (a far one,
@@ -325,6 +330,7 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                 for sign in (1.0, -1.0):
                     for j in range(6):
                         q[j] = base[j] + sign * step * direction[j]
-                    pe, oe = converge(params, P, T, q, 2.0 * step)
+                    pe, oe = converge(params, P, T, q, 2.0 * step, _CONVERGE_TRIALS,
+                                      PATIENCE)
                     n = _add(params, q, tol, pe, oe, theta, branch, n, first, stalled)
     return _drop_stalled(theta, branch, first, n, stalled)
