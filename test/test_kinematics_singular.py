@@ -1040,6 +1040,38 @@ def test_fold_predictions_from_a_double_singular_seed(name):
             assert np.abs(y - (q0 - s * v)).max() <= 0.2 * s * s
 
 
+@pytest.mark.parametrize('name', sorted(GEOMETRIES))
+def test_partner_step_predicts_the_partner_across_the_fold(name):
+    """
+    From one solution of a close pair across the fold, the partner is predicted along v.
+
+    The pose is made at q1 = q0 + s v (q0 an exact stretch-on-axis configuration, v J's null
+    direction there); its partner lies at q0 - s v to second order. From q1 and J's null
+    direction at q1, stretch_on_axis._partner_step predicts the partner's step (about -2 s):
+    measured within 1e-5..4e-2 of 2 s of it (1e-3 at s >= 1e-5).
+    """
+    model = geometry(name)
+    rng = np.random.default_rng(3)
+    params = model._kernel_params
+
+    def floats(T):
+        P = np.empty(12)
+        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
+        return P
+
+    for _ in range(5):
+        q0 = model.theta_to_q(stretch_on_axis(model, rng, 0.0, 0.0))
+        v = np.empty(6)
+        kernels.null_direction(params, floats(model.fk(q0)), q0.copy(), v, axis_search.FOLD_SHIFT)
+        for s, bound in ((1e-6, 0.1), (1e-5, 1e-2), (1e-4, 1e-2)):
+            q1 = q0 + s * v
+            P1 = floats(model.fk(q1))
+            v1 = np.empty(6)
+            assert kernels.null_direction(params, P1, q1.copy(), v1) < axis_search.PARTNER_BELOW
+            step = axis_search._partner_step(params, P1, q1.copy(), v1)
+            assert np.abs(q1 + step * v1 - (q0 - s * v)).max() <= bound * 2.0 * s
+
+
 def test_fold_helpers():
     """_solve6 agrees with numpy and refuses a nearly singular M; _drop_stalled compacts."""
     rng = np.random.default_rng(4)

@@ -20,8 +20,11 @@ singularity of J), so its solutions there are found in joint space instead:
    itself is. On 96 test poses (C 0..1e-4 m from the axis, the elbow 0..1e-4 rad from
    stretch) this finds the pose's source configuration in 76, against 55 from the seed alone.
 3. The partner of a close pair across a fold lies along J's null direction, so where J is
-   that near singular at a solution (``PARTNER_BELOW``), seeds ``PARTNER_STEPS`` away on
-   both sides of that direction are converged too.
+   that near singular at a solution (``PARTNER_BELOW``), the partner's distance along that
+   direction is predicted by the second-order model there (``_partner_step``, about
+   -2 sigma / a: sigma J's smallest singular value, a the flange's curvature along v) and
+   converged from. (Seeds at six fixed distances, 1e-7..1e-2 rad, on both sides, cost 12
+   Levenberg-Marquardt runs per solution where this costs one, and found no more.)
 
 Every row is returned unverified: ``enumeration.verified_solutions`` and the numpy
 enumeration FK-check and merge them with the reduction's rows.
@@ -31,8 +34,8 @@ import math
 
 import numpy as np
 
-from .kernels import (_CONVERGE_TRIALS, _I_A1, _I_A2, _I_A5, _I_BETA, _I_DH_CA, _I_DH_SA,
-                      _I_L, _I_SHIFT, _I_SIGN, _I_TOL, _dh_step, _flange_error, _kernel,
+from .kernels import (_CONVERGE_TRIALS, _dh_step, _flange_error, _I_A1, _I_A2, _I_A5,
+                      _I_BETA, _I_DH_CA, _I_DH_SA, _I_L, _I_SHIFT, _I_SIGN, _I_TOL, _kernel,
                       _wrap, arm_branch, converge, null_direction)
 
 #: C's circle within this (m) of a stretch-on-axis point of C: search there. Judged on hunt
@@ -46,15 +49,15 @@ SEED_MOVE = 0.5
 #: and the shift (in units of |J|^2) of the inverse iteration that finds that direction where
 #: J is singular to rounding (its next singular value is about 1e-2 of its size).
 FOLD_STEP, FOLD_SHIFT = 1e-4, 1e-12
-#: Distances (rad) along J's null direction, each side of a solution, of the partner seeds.
-PARTNER_STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
-#: Partner seeds only where J's smallest singular value is below this fraction of its size:
+#: A partner seed only where J's smallest singular value is below this fraction of its size:
 #: a close pair across a fold (the failures without this search had 1e-7 and below; the
 #: MA1400 pair 8e-6 rad apart at C 1e-5 m from the axis, 3.4e-7).
 PARTNER_BELOW = 1e-5
 #: Rows one pose can add: 4 seeds, up to three starts each (two predictions, then the seed
-#: where neither lands near it), each with its partner seeds.
-MAX_ROWS = 12 * (1 + 2 * len(PARTNER_STEPS))
+#: where neither lands near it), each with its partner.
+MAX_ROWS = 12 * 2
+#: A partner seed converges moving at most twice its step, and at least this (rad).
+PARTNER_MOVE = 2e-7
 #: Two rows of this search closer than this (rad, every joint) are kept once.
 _SAME = 1e-9
 #: A Levenberg-Marquardt end point solves the pose to this (m and rad), or is dropped: one
@@ -224,6 +227,49 @@ def _across_the_fold(params, P, q, out):
 
 
 @_kernel
+def _partner_step(params, P, q, v):
+    """
+    Predict where along J's null direction ``v`` (6,) the partner of a solution ``q`` lies.
+
+    Along q + s v (the move normal to v is of second order) the pose error is, to second
+    order, e0 - s J v - s^2 w / 2, w the flange's second derivative along v; on
+    u = J v / |J v| (J's left singular vector there, u . J dq = 0 for dq normal to v):
+    b - sigma s - a s^2 / 2 = 0 with sigma = |J v|, a = u . w and b = u . e0. Of its two
+    roots one is q itself (about b / sigma), the other the partner (about -2 sigma / a).
+
+    :return: the partner's s (rad), or 0.0 when the model has none.
+    """
+    mats = np.empty((2, 6, 6))
+    J, J_step = mats[0], mats[1]
+    vecs = np.empty((4, 6))
+    e0, e_plus, e_minus, step = vecs[0], vecs[1], vecs[2], vecs[3]
+    _flange_error(params, q, P, J, e0)
+    for j in range(6):
+        step[j] = q[j] + FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_plus)
+    for j in range(6):
+        step[j] = q[j] - FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_minus)
+    sigma2 = a_sigma = b_sigma = 0.0
+    for r in range(6):
+        jv = 0.0
+        for k in range(6):
+            jv += J[r, k] * v[k]
+        w = -(e_plus[r] + e_minus[r] - 2.0 * e0[r]) / (FOLD_STEP * FOLD_STEP)
+        sigma2 += jv * jv
+        a_sigma += jv * w
+        b_sigma += jv * e0[r]
+    sigma = math.sqrt(sigma2)
+    if not (sigma > 0.0 and a_sigma != 0.0):
+        return 0.0
+    a, b = a_sigma / sigma, b_sigma / sigma
+    disc = sigma2 + 2.0 * a * b
+    if not disc >= 0.0:
+        return 0.0
+    return -(sigma + math.sqrt(disc)) / a
+
+
+@_kernel
 def _add(params, q, tol, pe, oe, theta, branch, n, first, stalled):
     """
     Append q's DH angles to theta at row n when q solves to ``tol`` and is new.
@@ -326,11 +372,12 @@ def stretch_axis_rows(params, P, T, theta, branch, n):
                 base[j] = q[j]
             if null_direction(params, P, base, direction) > PARTNER_BELOW:
                 continue            # no fold near: the reduction resolves any partner
-            for step in PARTNER_STEPS:
-                for sign in (1.0, -1.0):
-                    for j in range(6):
-                        q[j] = base[j] + sign * step * direction[j]
-                    pe, oe = converge(params, P, T, q, 2.0 * step, _CONVERGE_TRIALS,
-                                      PATIENCE)
-                    n = _add(params, q, tol, pe, oe, theta, branch, n, first, stalled)
+            step = _partner_step(params, P, base, direction)
+            if step == 0.0:
+                continue
+            for j in range(6):
+                q[j] = base[j] + step * direction[j]
+            pe, oe = converge(params, P, T, q, max(2.0 * abs(step), PARTNER_MOVE),
+                              _CONVERGE_TRIALS, PATIENCE)
+            n = _add(params, q, tol, pe, oe, theta, branch, n, first, stalled)
     return _drop_stalled(theta, branch, first, n, stalled)
