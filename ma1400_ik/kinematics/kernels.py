@@ -638,6 +638,9 @@ _CONVERGE_RESTARTS = 3
 #: few; between two distinct roots it can crawl for all of ``_CONVERGE_TRIALS`` (0.3 ms)
 #: toward one of them, which says "distinct" no better.
 _ONE_CURVE_TRIALS = 60
+#: ... and it stops once |e| has not halved over this many (``converge``'s patience): on a
+#: valley it only polishes the point it reached.
+_ONE_CURVE_PATIENCE = 16
 
 
 @_kernel
@@ -736,7 +739,7 @@ def one_curve(params, P, T, a, b, gap, bound):
     for j in range(6):
         x = b[j] - a[j]
         mid[j] = a[j] + 0.5 * _wrap(x)
-    pm, om = converge(params, P, T, mid, 0.5 * gap, _ONE_CURVE_TRIALS)
+    pm, om = converge(params, P, T, mid, 0.5 * gap, _ONE_CURVE_TRIALS, _ONE_CURVE_PATIENCE)
     if not pm + om <= bound:
         return False
     da = db = 0.0
