@@ -582,10 +582,10 @@ def test_stretch_and_axis_at_once(name):
 #: the 4 defects of each arm were that alone. One of each was a root ik_all missed (fixed:
 #: test_axis_search_closes_a_tangency_gap_inside_a_grid_cell), and one a root next to a
 #: tangency where f is steep to rounding (fixed: test_axis_search_takes_a_root_closed_to_rounding).
-#: The one left (real arm), at C 1e-9 m from axis 1 with the elbow 1e-7 rad past stretch: a
-#: pair of roots 5.4e-5 rad apart in one valley, where ik_all keeps one row and the
-#: reference's rule two.
-STRETCH_AND_AXIS_DEFECTS = {'paper': 0, 'real': 1}
+#: The last (real arm), at C 1e-9 m from axis 1 with the elbow 1e-7 rad past stretch, a
+#: pair of roots 5.4e-5 rad apart in one valley kept as one row, matches since the partner
+#: across the fold is predicted (stretch_on_axis._partner_step).
+STRETCH_AND_AXIS_DEFECTS = {'paper': 0, 'real': 0}
 
 
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
@@ -941,8 +941,9 @@ HUNT_REPRODUCTIONS = [
               1.577397976316548, 3.0109823469876194, 3.134789603885193]),
 ]
 #: Judged on the kernels, as measured: the first still misses one root of a close triple
-#: (1.7e-5 rad apart, C on axis 1 at full stretch), the fifth three roots, and the last two
-#: keep a close pair or a valley's rows differently from the reference. The rest pass.
+#: (1.7e-5 rad apart, C on axis 1 at full stretch), the fifth two roots (2.1e-4 rad from the
+#: nearest row), and the last two keep a close pair or a valley's rows differently from the
+#: reference. The rest pass.
 HUNT_REPRODUCTION_DEFECTS = 4
 
 
