@@ -24,7 +24,8 @@ singularity of J), so its solutions there are found in joint space instead:
    direction is predicted by the second-order model there (``_partner_step``, about
    -2 sigma / a: sigma J's smallest singular value, a the flange's curvature along v) and
    converged from. (Seeds at six fixed distances, 1e-7..1e-2 rad, on both sides, cost 12
-   Levenberg-Marquardt runs per solution where this costs one, and found no more.)
+   Levenberg-Marquardt runs per solution where this costs one; judged against the dense
+   reference on the poses whose rows changed, they did no better.)
 
 Every row is returned unverified: ``enumeration.verified_solutions`` and the numpy
 enumeration FK-check and merge them with the reduction's rows.
