@@ -989,8 +989,7 @@ def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
         theta = elbow_at(model, rng, 1e-9)
         q = model.theta_to_q(theta)
         T = np.ascontiguousarray(model.fk(q))
-        P = np.empty(12)
-        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
+        P = flange_floats(model, T)
         x = q + rng.uniform(-1e-5, 1e-5, 6)
         pe, oe = kernels.converge(params, P, T, x, 0.5)
         assert pe + oe < 1e-14
@@ -1001,6 +1000,22 @@ def test_converge_takes_a_seed_near_full_stretch_to_the_solution(name):
         smallest = np.linalg.svd(J)[2][-1]
         assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
         assert abs(n @ smallest) > 1.0 - 1e-9
+
+
+def flange_floats(model, T):
+    """Return the kernels' flange pose floats (12,) of tool pose T."""
+    P = np.empty(12)
+    kernels.flange_floats(model._kernel_params, np.ascontiguousarray(model._flange_pose(T)), P)
+    return P
+
+
+def double_singular_start(model, rng):
+    """Return an exact stretch-on-axis configuration q0 (6,) and J's null direction v there."""
+    q0 = model.theta_to_q(stretch_on_axis(model, rng, 0.0, 0.0))
+    v = np.empty(6)
+    kernels.null_direction(model._kernel_params, flange_floats(model, model.fk(q0)), q0.copy(),
+                           v, axis_search.FOLD_SHIFT)
+    return q0, v
 
 
 @pytest.mark.parametrize('name', sorted(GEOMETRIES))
@@ -1016,20 +1031,12 @@ def test_fold_predictions_from_a_double_singular_seed(name):
     model = geometry(name)
     rng = np.random.default_rng(3)
     params = model._kernel_params
-
-    def floats(T):
-        P = np.empty(12)
-        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
-        return P
-
     for _ in range(5):
-        q0 = model.theta_to_q(stretch_on_axis(model, rng, 0.0, 0.0))
-        v = np.empty(6)
-        kernels.null_direction(params, floats(model.fk(q0)), q0.copy(), v, axis_search.FOLD_SHIFT)
+        q0, v = double_singular_start(model, rng)
         for s in (1e-3, 1e-2):
             q1 = q0 + s * v
             T1 = np.ascontiguousarray(model.fk(q1))
-            P1 = floats(T1)
+            P1 = flange_floats(model, T1)
             out = np.empty((2, 6))
             assert axis_search._across_the_fold(params, P1, q0.copy(), out) == 2
             near = int(np.argmin(np.abs(out - q1).max(axis=1)))
@@ -1054,19 +1061,11 @@ def test_partner_step_predicts_the_partner_across_the_fold(name):
     model = geometry(name)
     rng = np.random.default_rng(3)
     params = model._kernel_params
-
-    def floats(T):
-        P = np.empty(12)
-        kernels.flange_floats(params, np.ascontiguousarray(model._flange_pose(T)), P)
-        return P
-
     for _ in range(5):
-        q0 = model.theta_to_q(stretch_on_axis(model, rng, 0.0, 0.0))
-        v = np.empty(6)
-        kernels.null_direction(params, floats(model.fk(q0)), q0.copy(), v, axis_search.FOLD_SHIFT)
+        q0, v = double_singular_start(model, rng)
         for s, bound in ((1e-6, 0.1), (1e-5, 1e-2), (1e-4, 1e-2)):
             q1 = q0 + s * v
-            P1 = floats(model.fk(q1))
+            P1 = flange_floats(model, model.fk(q1))
             v1 = np.empty(6)
             assert kernels.null_direction(params, P1, q1.copy(), v1) < axis_search.PARTNER_BELOW
             step = axis_search._partner_step(params, P1, q1.copy(), v1)

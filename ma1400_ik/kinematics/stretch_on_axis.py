@@ -176,6 +176,28 @@ def _solve6(M, b):
 
 
 @_kernel
+def _second_difference(params, P, q, v, J, e0, w):
+    """
+    Fill J (6, 6) and e0 (6,) at ``q`` (:func:`kernels._flange_error`) and ``w`` (6,).
+
+    w = -(e(q + h v) + e(q - h v) - 2 e0) / h^2, h = ``FOLD_STEP``: the flange's second
+    derivative along the joint direction ``v`` (6,).
+    """
+    J_step = np.empty((6, 6))
+    vecs = np.empty((3, 6))
+    e_plus, e_minus, step = vecs[0], vecs[1], vecs[2]
+    _flange_error(params, q, P, J, e0)
+    for j in range(6):
+        step[j] = q[j] + FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_plus)
+    for j in range(6):
+        step[j] = q[j] - FOLD_STEP * v[j]
+    _flange_error(params, step, P, J_step, e_minus)
+    for r in range(6):
+        w[r] = -(e_plus[r] + e_minus[r] - 2.0 * e0[r]) / (FOLD_STEP * FOLD_STEP)
+
+
+@_kernel
 def _across_the_fold(params, P, q, out):
     """
     Fill ``out`` (2, 6) with the solutions near a double-singular seed ``q`` (6,), predicted.
@@ -192,25 +214,18 @@ def _across_the_fold(params, P, q, out):
     """
     mats = np.empty((2, 6, 6))
     J, J_step = mats[0], mats[1]
-    vecs = np.empty((5, 6))
-    e0, v, e_plus, e_minus, step = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4]
+    vecs = np.empty((4, 6))
+    e0, v, w, step = vecs[0], vecs[1], vecs[2], vecs[3]
     null_direction(params, P, q, v, FOLD_SHIFT)
     norm = 0.0
     for j in range(6):
         norm += v[j] * v[j]
     if not norm > 0.5:
         return 0
-    _flange_error(params, q, P, J, e0)
-    for j in range(6):
-        step[j] = q[j] + FOLD_STEP * v[j]
-    _flange_error(params, step, P, J_step, e_plus)
-    for j in range(6):
-        step[j] = q[j] - FOLD_STEP * v[j]
-    _flange_error(params, step, P, J_step, e_minus)
+    _second_difference(params, P, q, v, J, e0, w)
     for r in range(6):
-        w = -(e_plus[r] + e_minus[r] - 2.0 * e0[r]) / (FOLD_STEP * FOLD_STEP)
         for k in range(6):
-            J_step[r, k] = J[r, k] + w * v[k]
+            J_step[r, k] = J[r, k] + w[r] * v[k]
         step[r] = e0[r]
     if not _solve6(J_step, step):
         return 0
@@ -240,25 +255,17 @@ def _partner_step(params, P, q, v):
 
     :return: the partner's s (rad), or 0.0 when the model has none.
     """
-    mats = np.empty((2, 6, 6))
-    J, J_step = mats[0], mats[1]
-    vecs = np.empty((4, 6))
-    e0, e_plus, e_minus, step = vecs[0], vecs[1], vecs[2], vecs[3]
-    _flange_error(params, q, P, J, e0)
-    for j in range(6):
-        step[j] = q[j] + FOLD_STEP * v[j]
-    _flange_error(params, step, P, J_step, e_plus)
-    for j in range(6):
-        step[j] = q[j] - FOLD_STEP * v[j]
-    _flange_error(params, step, P, J_step, e_minus)
+    J = np.empty((6, 6))
+    vecs = np.empty((2, 6))
+    e0, w = vecs[0], vecs[1]
+    _second_difference(params, P, q, v, J, e0, w)
     sigma2 = a_sigma = b_sigma = 0.0
     for r in range(6):
         jv = 0.0
         for k in range(6):
             jv += J[r, k] * v[k]
-        w = -(e_plus[r] + e_minus[r] - 2.0 * e0[r]) / (FOLD_STEP * FOLD_STEP)
         sigma2 += jv * jv
-        a_sigma += jv * w
+        a_sigma += jv * w[r]
         b_sigma += jv * e0[r]
     sigma = math.sqrt(sigma2)
     if not (sigma > 0.0 and a_sigma != 0.0):
